@@ -181,6 +181,42 @@ def test_scarlet_compare_runs_both_backends_with_the_same_seeds(tmp_path):
     )
 
 
+def test_an_interrupted_comparison_resumes_from_its_finished_builds(tmp_path, monkeypatch):
+    import validation.runs
+    from validation.record_store import RecordStore
+
+    config = tmp_path / "pair.toml"
+    config.write_text(
+        '[core]\nshape = "sphere"\nsize = 2.0\n\n[[coating]]\nshape = "sphere"\n\n'
+        "[sizes]\nvalues = [1.0, 1.0]\n\n[spheres]\nn_spheres = 10\n",
+        encoding="utf-8",
+    )
+    parser = argparse.ArgumentParser()
+    configure_compare_parser(parser)
+    out = tmp_path / "cmp"
+    argv = [str(config), "--out", str(out), "--repetitions", "2", "--jobs", "1"]
+    assert run_compare_command(parser.parse_args(argv)) == 0
+    first = (out / "results.csv").read_text(encoding="utf-8")
+    assert len(list((out / "records").glob("*.json"))) == 4  # 2 backends × 2 seeds
+
+    # A second run into the same folder grows nothing: every build is reused.
+    def no_build(spec):
+        raise AssertionError(f"rebuilt {spec.group} seed {spec.seed}")
+
+    monkeypatch.setattr(validation.runs, "run_one", no_build)
+    assert run_compare_command(parser.parse_args(argv)) == 0
+    assert (out / "results.csv").read_text(encoding="utf-8") == first
+
+    # --fresh forgets them; a failed build is never kept (it is retried next time).
+    monkeypatch.setattr(
+        validation.runs,
+        "run_one",
+        lambda spec: RunRecord(spec.group, "s", spec.setting.backend, spec.seed, error="boom"),
+    )
+    assert run_compare_command(parser.parse_args([*argv, "--fresh"])) == 1
+    assert not RecordStore(out / "records").folder.exists()
+
+
 def test_scarlet_compare_refuses_a_missing_config(tmp_path):
     parser = argparse.ArgumentParser()
     configure_compare_parser(parser)

@@ -49,6 +49,16 @@ def configure_validate_parser(p: argparse.ArgumentParser) -> None:
         default=None,
         help="run only this case family (repeatable)",
     )
+    _add_fresh(p)
+
+
+def _add_fresh(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--fresh",
+        action="store_true",
+        help="rebuild everything (by default builds finished by an earlier run into the "
+        "same --out folder are reused, so an interrupted run resumes)",
+    )
 
 
 def _check_jobs(jobs: int | None) -> None:
@@ -61,7 +71,7 @@ def run_validate_command(args: argparse.Namespace) -> int:
     from validation.suite import run_suite
 
     _check_jobs(args.jobs)
-    result = run_suite(args.out, args.quick, args.jobs, args.data, args.only)
+    result = run_suite(args.out, args.quick, args.jobs, args.data, args.only, args.fresh)
     for section in result.sections:
         state = "ok" if section.n_failed == 0 else f"{section.n_failed} FAILED"
         print(f"{section.title:<45} {len(section.rows):>5} rows  {state}")
@@ -94,6 +104,7 @@ def configure_compare_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--jobs", type=int, default=None, help="worker processes (default: the number of cores)"
     )
+    _add_fresh(p)
 
 
 def run_compare_command(args: argparse.Namespace) -> int:
@@ -107,7 +118,12 @@ def run_compare_command(args: argparse.Namespace) -> int:
     if args.tolerance is not None and not args.tolerance >= 0:
         raise ScarletError(f"--tolerance {args.tolerance}: must be a non-negative number")
     sections, report = compare_config(
-        args.config, args.out, args.repetitions, args.tolerance, args.jobs or os.cpu_count() or 1
+        args.config,
+        args.out,
+        args.repetitions,
+        args.tolerance,
+        args.jobs or os.cpu_count() or 1,
+        args.fresh,
     )
     porosity, checks = sections
     for row in porosity.rows:

@@ -3,9 +3,10 @@
 The config is grown with every backend setting (by default the sphere backend with the
 config's ``[spheres]`` table and the exact backend with its ``[exact]`` table) for the
 same seeds, each result is evaluated with both envelopes, the sphere backend's meshes are
-measured for interpenetration, and every build is checked for the invariants. The
-validation suite's real-aggregate and flatness–elongation cases call the same
-:func:`compare_study`.
+measured for interpenetration, and every build is checked for the invariants. Every
+build of the validation suite goes through the same :func:`validation.runs.run_one`, and
+its real-aggregate case is made of the same studies (:func:`study_specs`,
+:func:`study_from_records`) as this command.
 
 The reference is the exact backend with the mesh envelope (exact geometry). A backend ×
 envelope agrees with it when the difference of the mean porosities is within the
@@ -24,6 +25,7 @@ from typing import Any
 
 from scarlet.config import read_document
 from validation.invariants import invariant_rows
+from validation.record_store import FOLDER_NAME, RecordStore
 from validation.report import markdown_table, number, write_report
 from validation.results import Figure, Row, Section
 from validation.runs import (
@@ -217,6 +219,50 @@ def band_curves(
     return curves
 
 
+def seeds_for(document: Mapping[str, Any], repetitions: int) -> list[int]:
+    """The document's seed (default 1) and the next ``repetitions − 1``."""
+    first = int(document.get("placement", {}).get("seed", 1))
+    return [first + k for k in range(repetitions)]
+
+
+def study_from_records(
+    label: str,
+    records: Sequence[RunRecord],
+    out_dir: str | Path,
+    figure_name: str,
+    tolerance: float | None = None,
+) -> Study:
+    """Rows, table and porosity band plot of one study's finished runs.
+
+    Parameters
+    ----------
+    label
+        Name of the study (rows' case prefix).
+    records
+        Its runs (every setting and seed).
+    out_dir
+        Report folder the figure is written to.
+    figure_name
+        File name of the porosity band plot.
+    tolerance
+        See :func:`summarise`.
+    """
+    from scarlet.plots import plot_bands
+
+    rows, table = summarise(label, records, tolerance)
+    study = Study(label, list(records), rows, table)
+    curves = band_curves(records, ("mesh",))
+    curves.update(
+        {k: v for k, v in band_curves(records, ("spheres",)).items() if k.startswith("spheres")}
+    )
+    if curves:
+        plot_bands(curves, Path(out_dir) / figure_name, title=label)
+        study.figures.append(
+            Figure(figure_name, f"{label}: porosity vs collisions, mean and 68 % band")
+        )
+    return study
+
+
 def compare_study(
     document: Mapping[str, Any],
     base_dir: str | Path,
@@ -225,12 +271,11 @@ def compare_study(
     figure_name: str,
     *,
     settings: Sequence[Setting] | None = None,
-    seeds: Sequence[int] | None = None,
     repetitions: int = 3,
     tolerance: float | None = None,
     jobs: int = 1,
     save_runs: bool = False,
-    progress_label: str = "compare",
+    store: RecordStore | None = None,
 ) -> Study:
     """Grow one configuration with every setting and seed; rows, table and band plot.
 
@@ -246,47 +291,28 @@ def compare_study(
         File name of the porosity band plot.
     settings
         Backend settings (default: :data:`DEFAULT_SETTINGS`).
-    seeds
-        Seeds (default: the document's seed and the next ``repetitions − 1``).
     repetitions
-        Number of seeds when ``seeds`` is not given.
+        Number of seeds: the document's seed and the next ``repetitions − 1``.
     tolerance
         See :func:`summarise`.
     jobs
         Worker processes.
     save_runs
         Write every build's placements, history and metrics.
-    progress_label
-        Prefix of the progress lines.
+    store
+        Finished builds to reuse and to add to (see :mod:`validation.record_store`).
     """
-    from scarlet.plots import plot_bands
-
     out = Path(out_dir)
-    settings = list(settings or DEFAULT_SETTINGS)
-    if seeds is None:
-        first = int(document.get("placement", {}).get("seed", 1))
-        seeds = [first + k for k in range(repetitions)]
     specs = study_specs(
         document,
         base_dir,
         label,
-        settings,
-        seeds,
+        list(settings or DEFAULT_SETTINGS),
+        seeds_for(document, repetitions),
         save_root=out / "runs" / figure_name.removesuffix(".png") if save_runs else None,
     )
-    records = run_all(specs, jobs, print_progress(progress_label))
-    rows, table = summarise(label, records, tolerance)
-    study = Study(label, records, rows, table)
-    curves = band_curves(records, ("mesh",))
-    curves.update(
-        {k: v for k, v in band_curves(records, ("spheres",)).items() if k.startswith("spheres")}
-    )
-    if curves:
-        plot_bands(curves, out / figure_name, title=label)
-        study.figures.append(
-            Figure(figure_name, f"{label}: porosity vs collisions, mean and 68 % band")
-        )
-    return study
+    records = run_all(specs, jobs, print_progress("compare"), store)
+    return study_from_records(label, records, out, figure_name, tolerance)
 
 
 def compare_config(
@@ -295,8 +321,12 @@ def compare_config(
     repetitions: int = 3,
     tolerance: float | None = None,
     jobs: int = 1,
+    fresh: bool = False,
 ) -> tuple[list[Section], Path]:
     """``scarlet compare``: run a user's config with both backends and write the report.
+
+    Builds finished by an earlier run into the same ``out_dir`` are reused (an
+    interrupted comparison resumes) unless ``fresh``.
 
     Returns
     -------
@@ -308,6 +338,9 @@ def compare_config(
     document = read_document(path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    store = RecordStore(out / FOLDER_NAME)
+    if fresh:
+        store.clear()
     study = compare_study(
         document,
         path.resolve().parent,
@@ -318,6 +351,7 @@ def compare_config(
         tolerance=tolerance,
         jobs=jobs,
         save_runs=True,
+        store=store,
     )
     rule = (
         f"a fixed tolerance of {tolerance:g}"

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from scarlet.errors import ScarletError
+from validation.record_store import RecordStore
 from validation.runs import RunRecord, RunSpec, print_progress, run_all
 
 #: The repository checkout this package lives in (examples/ is next to validation/).
@@ -101,6 +102,8 @@ class Context:
         Shared data folder (see :func:`shared_data_dir`).
     jobs
         Worker processes for the builds.
+    store
+        Finished builds of earlier runs into the same folder (reused), or ``None``.
     built
         Every build made so far, by section title (the invariants and envelope sections
         read them).
@@ -110,6 +113,7 @@ class Context:
     profile: Profile
     data: Path
     jobs: int = 1
+    store: RecordStore | None = None
     built: dict[str, list[RunRecord]] = field(default_factory=dict)
 
     @property
@@ -122,7 +126,7 @@ class Context:
         return self.data / "stl" / name
 
     def run(self, specs: Sequence[RunSpec], section: str) -> list[RunRecord]:
-        """Run builds for ``section`` and remember them."""
-        records = run_all(specs, self.jobs, print_progress(section))
+        """Run builds for ``section`` (reusing stored ones) and remember them."""
+        records = run_all(specs, self.jobs, print_progress(section), self.store)
         self.built.setdefault(section, []).extend(records)
         return records

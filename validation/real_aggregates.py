@@ -4,7 +4,7 @@ The example configs (``examples/*_loose.toml`` and ``*_tight.toml``: the measure
 size tables, loose Ω = 1°, N_r = N_o = 1 and tight Ω = 50°, N_r = 30, N_o = 10) are grown
 in random and in sequential (largest first) order, with the paper's ash ellipsoids and
 with spheres of the same equivalent diameters, by both backends for the same seeds. Each
-configuration is one :func:`validation.compare.compare_study` — the code path of
+configuration is a study of :mod:`validation.compare` — the code path of
 ``scarlet compare``.
 """
 
@@ -16,7 +16,7 @@ import time
 from typing import Any
 
 from scarlet.config import read_document
-from validation.compare import compare_study
+from validation.compare import DEFAULT_SETTINGS, seeds_for, study_from_records, study_specs
 from validation.context import Context
 from validation.report import number
 from validation.results import Row, Section
@@ -44,27 +44,30 @@ def run(ctx: Context) -> Section:
     started = time.perf_counter()
     p = ctx.profile
     section = Section("real_aggregates", TITLE, intro=__doc__.split("\n\n", 1)[1].strip())
+    studies = []
     for name in p.real_aggregates:
         for setup in p.real_setups:
             for order in p.real_orders:
                 for shapes in p.real_shapes:
-                    label = f"{name} {setup}, {order} order, {shapes}"
                     doc = configuration(ctx, name, setup, order, shapes)
-                    study = compare_study(
-                        doc,
-                        ctx.examples,
-                        label,
-                        ctx.out,
-                        f"real_{name}_{setup}_{order}_{shapes}.png",
-                        repetitions=p.real_repetitions,
-                        tolerance=POROSITY_TOLERANCE,
-                        jobs=ctx.jobs,
-                        progress_label=TITLE,
-                    )
-                    ctx.built.setdefault(TITLE, []).extend(study.records)
-                    section.rows += study.rows
-                    section.tables.append(study.table)
-                    section.figures += study.figures
+                    label = f"{name} {setup}, {order} order, {shapes}"
+                    figure = f"real_{name}_{setup}_{order}_{shapes}.png"
+                    studies.append((label, figure, doc))
+    # One pool for every build, so that the workers stay busy across configurations.
+    specs = [
+        spec
+        for label, _, doc in studies
+        for spec in study_specs(
+            doc, ctx.examples, label, DEFAULT_SETTINGS, seeds_for(doc, p.real_repetitions)
+        )
+    ]
+    records = ctx.run(specs, TITLE)
+    for label, figure, _ in studies:
+        runs = [r for r in records if r.group == label]
+        study = study_from_records(label, runs, ctx.out, figure, POROSITY_TOLERANCE)
+        section.rows += study.rows
+        section.tables.append(study.table)
+        section.figures += study.figures
     section.intro += (
         f"\n\n{p.real_repetitions} seeds per backend. Expected value: the exact backend's "
         "mean porosity (mesh envelope); a row passes when the mean differs from it by at "

@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,6 +33,9 @@ from scarlet.envelope import EnvelopePoints
 from scarlet.meshes import placed_meshes
 from scarlet.metrics import evaluate
 from scarlet.output import history_csv
+
+if TYPE_CHECKING:
+    from validation.record_store import RecordStore
 
 #: Called after each finished run with (runs done, runs in total, the record).
 RunProgress = Callable[[int, int, "RunRecord"], None]
@@ -388,27 +391,49 @@ def _single_threaded_children() -> Iterator[None]:
 
 
 def run_all(
-    specs: Sequence[RunSpec], jobs: int = 1, progress: RunProgress | None = None
+    specs: Sequence[RunSpec],
+    jobs: int = 1,
+    progress: RunProgress | None = None,
+    store: RecordStore | None = None,
 ) -> list[RunRecord]:
-    """Run every spec, in ``jobs`` worker processes (1: in this process); keep the order."""
-    records: list[RunRecord | None] = [None] * len(specs)
+    """Run every spec, in ``jobs`` worker processes (1: in this process); keep the order.
+
+    With a ``store``, builds it already holds are reused (not rerun, not reported to
+    ``progress``) and every build that finishes is saved to it at once.
+    """
     total = len(specs)
-    if jobs <= 1 or total <= 1:
-        for index, spec in enumerate(specs):
-            records[index] = run_one(spec)
-            if progress is not None:
-                progress(index + 1, total, records[index])  # type: ignore[arg-type]
+    records: list[RunRecord | None] = [
+        store.load(spec) if store is not None else None for spec in specs
+    ]
+    todo = [index for index, record in enumerate(records) if record is None]
+    done = total - len(todo)
+    if done and store is not None:
+        print(
+            f"reusing {done} of {total} finished builds from {store.folder}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    def finish(index: int, record: RunRecord) -> None:
+        nonlocal done
+        records[index] = record
+        if store is not None:
+            store.save(specs[index], record)
+        done += 1
+        if progress is not None:
+            progress(done, total, record)
+
+    if jobs <= 1 or len(todo) <= 1:
+        for index in todo:
+            finish(index, run_one(specs[index]))
         return records  # type: ignore[return-value]
     with (
         _single_threaded_children(),
         ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool,
     ):
-        futures = {pool.submit(run_one, spec): index for index, spec in enumerate(specs)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            index = futures[future]
-            records[index] = future.result()
-            if progress is not None:
-                progress(done, total, records[index])  # type: ignore[arg-type]
+        futures = {pool.submit(run_one, specs[index]): index for index in todo}
+        for future in as_completed(futures):
+            finish(futures[future], future.result())
     return records  # type: ignore[return-value]
 
 

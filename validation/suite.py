@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from validation.context import FULL, QUICK, Context, shared_data_dir
+from validation.record_store import FOLDER_NAME, RecordStore
 from validation.report import write_report
 from validation.results import Section
 
@@ -49,6 +50,7 @@ def run_suite(
     jobs: int | None = None,
     data: str | Path | None = None,
     only: Sequence[str] | None = None,
+    fresh: bool = False,
 ) -> SuiteResult:
     """Run the validation suite and write ``report.md``, ``results.csv`` and the figures.
 
@@ -65,12 +67,18 @@ def run_suite(
     only
         Run only these case families (of :data:`CASES`); the envelope and invariant
         sections cover whatever was built.
+    fresh
+        Forget the builds an earlier run left in ``out/records`` (by default they are
+        reused, so an interrupted run resumes).
     """
     started = time.perf_counter()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     profile = QUICK if quick else FULL
-    ctx = Context(folder, profile, shared_data_dir(data), jobs or os.cpu_count() or 1)
+    store = RecordStore(folder / FOLDER_NAME)
+    if fresh:
+        store.clear()
+    ctx = Context(folder, profile, shared_data_dir(data), jobs or os.cpu_count() or 1, store)
     chosen = list(CASES) if not only else [n for n in CASES if n in only]
     sections = [run_case(name, ctx) for name in chosen]
     elapsed = time.perf_counter() - started

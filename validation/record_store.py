@@ -1,0 +1,80 @@
+"""Finished builds kept on disk, so that an interrupted study resumes where it stopped.
+
+The full validation profile is thousands of builds (hours on a laptop); ``scarlet
+compare`` of a large config can be long too. Every finished build's
+:class:`~validation.runs.RunRecord` is written to ``OUT/records/<key>.json`` as soon as
+it finishes; running the same study into the same folder again reuses them and grows
+only the rest. The key hashes everything that decides the result: the package version,
+the config document, the backend setting, the seed, the envelopes and the checks asked
+for. Failed builds are not kept (they are retried).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+from pathlib import Path
+
+import scarlet
+from scarlet import atomic
+from scarlet.cache import cache_key
+from validation.runs import RunRecord, RunSpec
+
+#: Sub-folder of a report folder that holds the finished builds.
+FOLDER_NAME = "records"
+
+
+def spec_key(spec: RunSpec) -> str:
+    """Hash of everything that decides the outcome of a build."""
+    return cache_key(
+        "validation-run",
+        scarlet.__version__,
+        spec.group,
+        spec.setting.backend,
+        spec.setting.options,
+        spec.seed,
+        spec.document,
+        spec.base_dir,
+        spec.envelopes,
+        spec.measure_overlap,
+        spec.check_repeat,
+        spec.save_dir,
+    )
+
+
+class RecordStore:
+    """A folder of finished builds' records.
+
+    Parameters
+    ----------
+    folder
+        Where the records live (created on the first save).
+    """
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+
+    def path(self, spec: RunSpec) -> Path:
+        """The file of ``spec``'s record."""
+        return self.folder / f"{spec_key(spec)}.json"
+
+    def load(self, spec: RunSpec) -> RunRecord | None:
+        """The stored record of ``spec``, or ``None`` (not run yet, or unreadable)."""
+        try:
+            data = json.loads(self.path(spec).read_text(encoding="utf-8"))
+            return RunRecord(**data)
+        except (OSError, ValueError, TypeError):
+            return None
+
+    def save(self, spec: RunSpec, record: RunRecord) -> None:
+        """Keep a finished record (atomically); failed records are not kept."""
+        if not record.ok:
+            return
+        self.folder.mkdir(parents=True, exist_ok=True)
+        # NaN and infinity (not measured, counts differ) round-trip through Python's JSON.
+        atomic.write_text(self.path(spec), json.dumps(dataclasses.asdict(record)) + "\n")
+
+    def clear(self) -> None:
+        """Forget every stored record."""
+        shutil.rmtree(self.folder, ignore_errors=True)
