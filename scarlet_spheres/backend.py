@@ -24,6 +24,7 @@ from scarlet.backend import Backend, Contact, Scene
 from scarlet.cache import ArrayCache
 from scarlet.errors import ConfigError
 from scarlet_spheres.contact import (
+    ClusterBounds,
     MovingSpheres,
     SphereSet,
     analytic_contact,
@@ -106,6 +107,11 @@ class SphereBody:
     envelope_points_per_sphere: int
 
     @cached_property
+    def bounds(self) -> ClusterBounds:
+        """Bounding spheres of the groups and of the body, in the shape frame."""
+        return ClusterBounds.of(self.centres, self.radii, self.group_starts)
+
+    @cached_property
     def envelope(self) -> np.ndarray:
         """Shape-frame points whose hull is the body's "spheres" envelope.
 
@@ -132,7 +138,8 @@ def moving_spheres(
     direction = np.asarray(direction, dtype=float).reshape(3)
     centres = (scale * body.centres) @ rotation.T + start
     unit = direction / np.linalg.norm(direction)
-    return MovingSpheres(centres, scale * body.radii, body.group_starts, unit)
+    bounds = body.bounds.moved(scale, rotation, start)
+    return MovingSpheres(centres, scale * body.radii, body.group_starts, unit, bounds)
 
 
 class SphereScene(Scene):

@@ -172,6 +172,7 @@ class MovingSpheres:
         radii: np.ndarray,
         group_starts: np.ndarray,
         direction: np.ndarray,
+        bounds: ClusterBounds | None = None,
     ) -> None:
         self.centres = np.asarray(centres, dtype=float).reshape(-1, 3)
         self.radii = np.asarray(radii, dtype=float).reshape(-1)
@@ -179,11 +180,41 @@ class MovingSpheres:
         starts = np.asarray(group_starts, dtype=np.int64)
         self.group_start = starts[:-1]
         self.group_count = np.diff(starts)
-        self.group_centre, self.group_radius = _bounds(self.centres, self.radii, starts)
-        whole = np.array([0, len(self.radii)])
-        centre, radius = _bounds(self.centres, self.radii, whole)
-        self.bound_centre, self.bound_radius = centre[0], float(radius[0])
+        bounds = bounds or ClusterBounds.of(self.centres, self.radii, starts)
+        self.group_centre, self.group_radius = bounds.group_centre, bounds.group_radius
+        self.bound_centre, self.bound_radius = bounds.centre, bounds.radius
         self.max_radius = float(self.radii.max())
+
+
+@dataclass(frozen=True)
+class ClusterBounds:
+    """Bounding spheres of a grouped cluster: one per group and one for the whole.
+
+    A similarity transform of the cluster maps them to bounding spheres of the moved
+    cluster, so a body's bounds are computed once in its own frame (:meth:`moved`)
+    instead of for every candidate placement.
+    """
+
+    group_centre: np.ndarray
+    group_radius: np.ndarray
+    centre: np.ndarray
+    radius: float
+
+    @classmethod
+    def of(cls, centres: np.ndarray, radii: np.ndarray, group_starts: np.ndarray) -> ClusterBounds:
+        """Box-centred bounding spheres of the groups ``group_starts`` and of all."""
+        group_centre, group_radius = _bounds(centres, radii, group_starts)
+        centre, radius = _bounds(centres, radii, np.array([0, len(radii)]))
+        return cls(group_centre, group_radius, centre[0], float(radius[0]))
+
+    def moved(self, scale: float, rotation: np.ndarray, shift: np.ndarray) -> ClusterBounds:
+        """The bounds after ``x → scale · rotation · x + shift``."""
+        return ClusterBounds(
+            (scale * self.group_centre) @ rotation.T + shift,
+            scale * self.group_radius,
+            scale * rotation @ self.centre + shift,
+            scale * self.radius,
+        )
 
 
 @dataclass(frozen=True)
@@ -363,6 +394,16 @@ class SphereSet:
         """Lower the best impact with the spheres of ``bodies``; collect the pairs solved."""
         d = moving.direction
         groups = self._groups_of(bodies)
+        # Fixed groups that the whole moving cluster cannot reach before ``best`` hold no
+        # sphere that any moving sphere can.
+        t_reach = impact_times(
+            moving.bound_centre - self._group_centre.data[groups],
+            moving.bound_radius + self._group_radius.data[groups] + margin,
+            d,
+        )
+        groups = groups[np.isfinite(t_reach) & (t_reach <= best)]
+        if len(groups) == 0:
+            return best
         offset = moving.group_centre[:, None, :] - self._group_centre.data[groups][None, :, :]
         reach = moving.group_radius[:, None] + self._group_radius.data[groups][None, :] + margin
         t_group = impact_times(offset.reshape(-1, 3), reach.ravel(), d)
