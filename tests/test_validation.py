@@ -18,12 +18,14 @@ from scarlet.aggregate import ShapeSpec
 from scarlet.shapes import load_shape
 from validation.cli import configure_compare_parser, run_compare_command
 from validation.geometry import (
+    arrangements,
     ball_hull_volume,
     ball_pair_hull_volume,
     ball_pair_porosity,
     chain,
     cubic_block,
     facet_depth,
+    fcc_cell,
     menger_porosity,
     tetrahedron,
 )
@@ -43,10 +45,29 @@ def test_steiner_formula_gives_the_quoted_reference_porosities():
     assert chain().porosity == pytest.approx(2 / 7, abs=1e-12)
     assert ball_pair_porosity(1.0) == pytest.approx(0.2, abs=1e-12)
     assert menger_porosity(2) == pytest.approx(0.451303, abs=1e-6)
+    # FCC unit cell, a = √2, r = ½: V = a³ + 6a²r + 3πar² + (4/3)πr³ against 14 balls.
+    a = math.sqrt(2)
+    hull = a**3 + 3 * a**2 + 0.75 * math.pi * a + math.pi / 6
+    assert fcc_cell().porosity == pytest.approx(1 - 14 * math.pi / 6 / hull, abs=1e-12)
+    assert fcc_cell().porosity == pytest.approx(0.422085, abs=1e-6)
+
+
+def test_lattice_cell_porosities_are_the_quoted_packing_values():
+    assert cubic_block().cell_porosity == pytest.approx(1 - math.pi / 6)
+    assert fcc_cell().cell_porosity == pytest.approx(1 - math.pi / (3 * math.sqrt(2)))
+    assert math.isnan(chain().cell_porosity)
+
+
+def test_every_arrangement_ball_touches_an_earlier_one_and_none_overlap():
+    for arrangement in arrangements():
+        centres = arrangement.centres
+        distance = np.linalg.norm(centres[:, None] - centres[None], axis=2)
+        assert distance[np.triu_indices(len(centres), 1)].min() == pytest.approx(1.0)
+        assert all(arrangement.contacts(i) for i in range(1, len(centres)))
 
 
 def test_steiner_volume_matches_a_numerical_hull_of_points_on_the_balls():
-    for arrangement in (tetrahedron(), cubic_block(), chain()):
+    for arrangement in arrangements():
         assert arrangement.sampled_porosity(5) == pytest.approx(arrangement.porosity, abs=5e-4)
 
 
@@ -272,6 +293,7 @@ def test_quick_validation_suite_passes_every_check(tmp_path, shared_data):
         "two equal spheres (grown)",
         "regular tetrahedron of 4 touching spheres",
         "2×2×2 simple-cubic block",
+        "face-centred cubic cell of 14 touching spheres",
         "chain of 5 touching spheres",
         "Menger sponge n = 3 (built-in)",
     ):

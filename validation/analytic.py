@@ -4,7 +4,8 @@
   a loose and a dense setup, several seeds): the porosity depends only on the diameter
   ratio, 0.20 for equal spheres.
 * Fixed arrangements of equal touching spheres — a regular tetrahedron, a 2×2×2 simple
-  cubic block, a chain of five — evaluated as given aggregates, and also assembled by
+  cubic block, a face-centred cubic unit cell, a chain of five — evaluated as given
+  aggregates, and also assembled by
   each backend's own contact search (each sphere brought in along a line on which its
   first contact is its target position).
 * Menger sponges of level 1–3 (built-in, and the level-2 and level-3 STL files), whose
@@ -29,15 +30,13 @@ from scarlet.shapes import Shape, load_shape
 from validation.context import Context
 from validation.geometry import (
     Arrangement,
+    arrangements,
     assemble,
     ball_pair_porosity,
-    chain,
-    cubic_block,
     facet_depth,
     menger_porosity,
     polytope_terms,
     spheres_envelope_bias,
-    tetrahedron,
 )
 from validation.report import markdown_table, number
 from validation.results import Row, Section
@@ -59,6 +58,13 @@ QUOTED = {
     "regular tetrahedron of 4 touching spheres": (0.28773, 5e-6),
     "2×2×2 simple-cubic block": (0.39115, 5e-6),
     "chain of 5 touching spheres": (0.2857, 5e-5),
+}
+
+#: The lattice-cell porosities SPEC §6 quotes for the cubic blocks (the infinite
+#: lattice's value, not the hull of the block), checked against 1 − n·(π/6)/a³.
+QUOTED_CELL = {
+    "2×2×2 simple-cubic block": (0.476, 5e-4),
+    "face-centred cubic cell of 14 touching spheres": (0.2595, 5e-5),
 }
 
 SETUPS = {
@@ -163,19 +169,34 @@ def _arrangement_rows(ctx: Context, arrangement: Arrangement, sphere: Shape) -> 
     expected = arrangement.porosity
     source = "Steiner formula"
     rows = []
-    quoted, digits = QUOTED[arrangement.name]
-    rows.append(
-        Row(
-            f"{arrangement.name}: quoted reference value",
-            "-",
-            "-",
-            "issue 4 / SPEC §6",
-            expected,
-            quoted,
-            digits,
-            source="Steiner formula (derived below)",
+    if arrangement.name in QUOTED:
+        quoted, digits = QUOTED[arrangement.name]
+        rows.append(
+            Row(
+                f"{arrangement.name}: quoted reference value",
+                "-",
+                "-",
+                "issue 4 / SPEC §6",
+                expected,
+                quoted,
+                digits,
+                source="Steiner formula (derived below)",
+            )
         )
-    )
+    if arrangement.name in QUOTED_CELL:
+        quoted, digits = QUOTED_CELL[arrangement.name]
+        rows.append(
+            Row(
+                f"{arrangement.name}: quoted lattice-cell porosity",
+                "-",
+                "-",
+                "SPEC §6",
+                arrangement.cell_porosity,
+                quoted,
+                digits,
+                source="1 − n·(π/6)/a³ of the unit cell (not the hull of the block)",
+            )
+        )
     rows.append(
         Row(
             f"{arrangement.name}: Steiner formula, numerical check",
@@ -326,7 +347,7 @@ def _derivation() -> str:
         "",
     ]
     table = []
-    for arrangement in (tetrahedron(), cubic_block(), chain()):
+    for arrangement in arrangements():
         v, s, m = polytope_terms(arrangement.centres)
         hull = v + s * 0.5 + m * 0.25 + math.pi / 6.0
         table.append(
@@ -354,6 +375,13 @@ def _derivation() -> str:
         "φ = 1 − (4π/3)/(4 + 11π/12) = 1 − 16π/(48 + 11π) = 0.391146. (The cell porosity "
         "1 − π/6 = 0.476 of SPEC §6 is that of the lattice's unit cell; the envelope here is "
         "the convex hull of the block, so the exact value is 0.391146.)",
+        "* Face-centred cubic unit cell (8 corners and 6 face centres of a cube of edge "
+        "a = √2, so that face-diagonal neighbours touch): the centres span the cube, "
+        "V_P = a³ = 2√2, S_P = 6a² = 12, M_P = 3πa = 3π√2; V = 2√2 + 6 + 3π√2/4 + π/6 "
+        f"= {_fcc_hull():.6f} against 14·π/6, φ = {_fcc_porosity():.6f}. SPEC §6 quotes "
+        "1 − π/(3√2) = 0.2595, the porosity of the lattice's unit cell (4 balls in a³); "
+        "the hull of one cell holds whole balls that stick out of the cube, hence the "
+        "larger value.",
         "* Chain of five (a segment of length 4a = 8r): M_P = 8πr, and the hull is a "
         "cylinder with two hemispherical ends, V = πr²·8r + (4/3)πr³ = (28/3)πr³, "
         "against a solid of 5·(4/3)πr³ = (20/3)πr³: φ = 1 − 20/28 = 2/7 = 0.285714.",
@@ -369,6 +397,16 @@ def _derivation() -> str:
         "40,962 points on every ball (an inscribed polyhedron, so it may only fall short).",
     ]
     return "\n".join(lines)
+
+
+def _fcc_hull() -> float:
+    """Steiner volume of the hull of the FCC cell's balls (r = ½, a = √2)."""
+    a = math.sqrt(2.0)
+    return a**3 + 6 * a**2 * 0.5 + 3 * math.pi * a * 0.25 + math.pi / 6
+
+
+def _fcc_porosity() -> float:
+    return 1.0 - 14 * (math.pi / 6) / _fcc_hull()
 
 
 def _worst(rows: list[Row], backend: str, envelope: str) -> float:
@@ -444,7 +482,7 @@ def run(ctx: Context) -> Section:
         )
     ]
     rows += _two_spheres(ctx)
-    for arrangement in (tetrahedron(), cubic_block(), chain()):
+    for arrangement in arrangements():
         rows += _arrangement_rows(ctx, arrangement, sphere)
     rows += _menger_rows(ctx)
     n = ctx.profile.realistic_n_spheres

@@ -115,10 +115,26 @@ class Arrangement:
         Label for the report.
     centres
         (N, 3) ball centres; consecutive contacts are at distance 1.
+    lattice_cell
+        For a block of a cubic lattice: the edge of its unit cell and the number of balls
+        per cell.
     """
 
     name: str
     centres: np.ndarray
+    lattice_cell: tuple[float, int] | None = None
+
+    @property
+    def cell_porosity(self) -> float:
+        """Porosity of the lattice's unit cell (edge a, n balls per cell): 1 − n·(π/6)/a³.
+
+        This is the infinite lattice's packing value, not the porosity in the hull of
+        this finite block; NaN when the arrangement is not a lattice block.
+        """
+        if self.lattice_cell is None:
+            return math.nan
+        edge, balls = self.lattice_cell
+        return 1.0 - balls * BALL * 0.125 / edge**3
 
     @property
     def porosity(self) -> float:
@@ -155,7 +171,25 @@ def tetrahedron() -> Arrangement:
 def cubic_block() -> Arrangement:
     """Eight balls on the corners of a unit cube (a 2×2×2 simple-cubic block)."""
     grid = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=float)
-    return Arrangement("2×2×2 simple-cubic block", grid - 0.5)
+    return Arrangement("2×2×2 simple-cubic block", grid - 0.5, lattice_cell=(1.0, 1))
+
+
+def fcc_cell() -> Arrangement:
+    """The 14 balls of a face-centred cubic unit cell (edge √2, nearest neighbours at 1).
+
+    The six face centres come first (an octahedron, each touching four others), then
+    the eight corners (each touching three face centres), so every ball touches one
+    placed before it.
+    """
+    half = 0.5 * math.sqrt(2.0)
+    faces = np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
+    corners = np.array([[x, y, z] for z in (1, -1) for y in (1, -1) for x in (1, -1)])
+    centres = half * np.vstack([faces, corners]).astype(float)
+    return Arrangement(
+        "face-centred cubic cell of 14 touching spheres",
+        centres,
+        lattice_cell=(math.sqrt(2.0), 4),
+    )
 
 
 def chain(count: int = 5) -> Arrangement:
@@ -163,6 +197,11 @@ def chain(count: int = 5) -> Arrangement:
     centres = np.zeros((count, 3))
     centres[:, 0] = np.arange(count) - 0.5 * (count - 1)
     return Arrangement(f"chain of {count} touching spheres", centres)
+
+
+def arrangements() -> tuple[Arrangement, ...]:
+    """Every fixed arrangement of the analytic cases, in report order."""
+    return (tetrahedron(), cubic_block(), fcc_cell(), chain())
 
 
 def facet_depth(shape: Shape) -> float:
