@@ -4,7 +4,7 @@ The example configs (``examples/*_loose.toml`` and ``*_tight.toml``: the measure
 size tables, loose Ω = 1°, N_r = N_o = 1 and tight Ω = 50°, N_r = 30, N_o = 10) are grown
 in random and in sequential (largest first) order, with the paper's ash ellipsoids and
 with spheres of the same equivalent diameters, by both backends for the same seeds. Each
-configuration is a study of :mod:`validation.compare` — the code path of
+configuration is a study of ``validation.compare`` — the code path of
 ``scarlet compare``.
 """
 
@@ -20,6 +20,7 @@ from validation.compare import DEFAULT_SETTINGS, seeds_for, study_from_records, 
 from validation.context import Context
 from validation.report import number
 from validation.results import Row, Section
+from validation.runs import RunSpec
 
 TITLE = "Real aggregates"
 
@@ -61,6 +62,8 @@ def run(ctx: Context) -> Section:
             doc, ctx.examples, label, DEFAULT_SETTINGS, seeds_for(doc, p.real_repetitions)
         )
     ]
+    # Longest builds first, so that no worker is left with a long one at the end.
+    specs.sort(key=_expected_cost, reverse=True)
     records = ctx.run(specs, TITLE)
     for label, figure, _ in studies:
         runs = [r for r in records if r.group == label]
@@ -76,6 +79,14 @@ def run(ctx: Context) -> Section:
     section.advice = _advice(section.rows)
     section.elapsed_s = time.perf_counter() - started
     return section
+
+
+def _expected_cost(spec: RunSpec) -> float:
+    """Rough relative cost of a build: candidates per particle × particles."""
+    doc = spec.document
+    placement, sizes = doc.get("placement", {}), doc.get("sizes", {})
+    candidates = placement.get("n_rays", 1) * placement.get("n_orientations", 1)
+    return float(candidates * sizes.get("replicate", 1) * (2 if spec.check_repeat else 1))
 
 
 def _advice(rows: list[Row]) -> str:
