@@ -69,6 +69,7 @@ class Scene(ABC):
         direction: np.ndarray,
         max_travel: float,
         tolerance: float,
+        min_travel: float = 0.0,
     ) -> Contact | None:
         """Translate a body from ``start`` along ``direction`` until it first touches.
 
@@ -87,6 +88,12 @@ class Scene(ABC):
             Give up after this distance.
         tolerance
             Absolute contact tolerance: the final gap is in ``[0, tolerance]``.
+        min_travel
+            The caller discards a contact before this travel (the candidate cannot
+            win). As soon as the backend knows that the body stops before it, it may
+            return any :class:`Contact` with a travel below ``min_travel`` (partners
+            unused) instead of refining the contact; ignoring it is also correct. A miss
+            is still reported as ``None``.
 
         Returns
         -------

@@ -12,6 +12,12 @@ For each coating particle, in arrival order:
    ray whose straight path through the aggregate touches nothing is discarded;
 5. keep the candidate closest to the aggregate's (or the core's) centre of mass.
 
+Once a candidate is known, a later one can only win if it stops inside the ball about
+the target through the best position found, so the backend is told the travel at which
+its path enters that ball (``min_travel``): a body stopped before it is discarded, and a
+backend may say so as soon as it knows, without refining the contact. The choice is
+exactly the one without this shortcut.
+
 If every candidate of a cone misses, a new cone is drawn (up to ``max_attempts``).
 
 Randomness comes from two streams derived from the seed: one plans the arrival order
@@ -71,6 +77,22 @@ class _Candidate:
     position: np.ndarray
     rotation: np.ndarray
     partners: tuple[int, ...]
+
+
+def entry_travel(start: np.ndarray, ray: np.ndarray, target: np.ndarray, radius: float) -> float:
+    """Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
+    ``radius`` about ``target``, less a safety margin against round-off.
+
+    Every point of the path before it is farther than ``radius`` from the target;
+    ``inf`` when the path never comes that close.
+    """
+    offset = start - target
+    along = float(offset @ ray)
+    disc = along * along - (float(offset @ offset) - radius * radius)
+    if disc < 0.0:
+        return math.inf
+    margin = 1e-6 * (math.sqrt(float(offset @ offset)) + radius)
+    return along - math.sqrt(disc) - margin
 
 
 class Grower:
@@ -178,12 +200,22 @@ class Grower:
             for ray in cap_directions(axis, p.cone_aperture_deg, p.n_rays, self.rng):
                 start = apex + reach * ray
                 for rotation in rotations(p.orientation, p.n_orientations, self.rng):
+                    entry = 0.0 if best is None else entry_travel(start, ray, target, best.distance)
                     contact = self.scene.first_contact(
-                        body, scale, rotation, start, -ray, 2.0 * reach, tolerance
+                        body,
+                        scale,
+                        rotation,
+                        start,
+                        -ray,
+                        2.0 * reach,
+                        tolerance,
+                        min_travel=max(entry, 0.0),
                     )
                     if contact is None:
                         self.misses += 1
                         continue
+                    if contact.travel < entry:
+                        continue  # stopped farther from the target than the best
                     position = start - contact.travel * ray
                     distance = float(np.linalg.norm(position - target))
                     if best is None or distance < best.distance:

@@ -345,9 +345,11 @@ class ExactScene(Scene):
         direction: np.ndarray,
         max_travel: float,
         tolerance: float,
+        min_travel: float = 0.0,
     ) -> Contact | None:
         """Translate ``body`` from ``start`` along ``direction`` until it first touches
-        (method in the module docstring).
+        (method in the module docstring). A contact before ``min_travel`` is returned
+        without its partners (the caller discards it).
 
         Raises
         ------
@@ -400,6 +402,8 @@ class ExactScene(Scene):
                         f"travel {travel * unit:g} (it must start outside)"
                     )
                 if gap < tol:
+                    if travel * unit < min_travel:
+                        return Contact(float(travel * unit), ())
                     partners = self._partners(mover, moving, centres, radii, placed, advance)
                     return Contact(float(travel * unit), partners)
                 step = min(step, bound)

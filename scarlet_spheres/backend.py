@@ -175,17 +175,19 @@ class SphereScene(Scene):
         direction: np.ndarray,
         max_travel: float,
         tolerance: float,
+        min_travel: float = 0.0,
     ) -> Contact | None:
         """Translate ``body`` from ``start`` along ``direction`` until it first touches.
 
         In ``"analytic"`` mode the final gap is in [0, ``tolerance``] (in practice a few
         units of round-off). In ``"stepping"`` mode it is below the last outward step
         (at most a few ``fine_step`` × size), the paper's resolution, and partners are the
-        bodies within the larger of that and ``tolerance``.
+        bodies within the larger of that and ``tolerance``. ``min_travel``: see
+        :meth:`scarlet.backend.Scene.first_contact` (used by the analytic mode).
         """
         moving = moving_spheres(body, scale, rotation, start, direction)
         if self.contact == "analytic":
-            return analytic_contact(self.spheres, moving, max_travel, tolerance)
+            return analytic_contact(self.spheres, moving, max_travel, tolerance, min_travel)
         size = body.shape.feret * scale
         result = stepping_contact(
             self.spheres, moving, max_travel, tolerance, size, self.step, self.fine_step

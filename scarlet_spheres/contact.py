@@ -333,7 +333,7 @@ class SphereSet:
         )
 
     def impact(
-        self, moving: MovingSpheres, max_travel: float, margin: float
+        self, moving: MovingSpheres, max_travel: float, margin: float, stop_below: float = 0.0
     ) -> tuple[float, np.ndarray, np.ndarray]:
         """Exact first time of impact of ``moving`` with the set.
 
@@ -346,6 +346,9 @@ class SphereSet:
         margin
             Also collect every sphere pair that comes within this gap no later than the
             impact (the candidates for contact partners).
+        stop_below
+            Stop as soon as an impact before this travel is found: the travel returned
+            is then that impact (the first impact is no later), not the exact minimum.
 
         Returns
         -------
@@ -372,11 +375,13 @@ class SphereSet:
         pos = 0
         # Bodies in order of their lower bound, a window at a time, while they can still
         # beat the best impact found.
-        while pos < len(order) and t_sorted[pos] <= best:
+        while pos < len(order) and t_sorted[pos] <= best and not best < stop_below:
             reach_until = min(best, t_sorted[pos] + window)
             end = int(np.searchsorted(t_sorted, reach_until, side="right"))
             end = min(max(end, pos + 1), pos + _MAX_BODIES_PER_WINDOW)
-            best = self._impact_in(moving, order[pos:end], best, margin, found_k, found_j)
+            best = self._impact_in(
+                moving, order[pos:end], best, margin, found_k, found_j, stop_below
+            )
             pos = end
         if best > max_travel:
             best = np.inf
@@ -390,8 +395,11 @@ class SphereSet:
         margin: float,
         found_k: list[np.ndarray],
         found_j: list[np.ndarray],
+        stop_below: float = 0.0,
     ) -> float:
-        """Lower the best impact with the spheres of ``bodies``; collect the pairs solved."""
+        """Lower the best impact with the spheres of ``bodies``; collect the pairs solved.
+
+        Returns early once the best impact is below ``stop_below``."""
         d = moving.direction
         groups = self._groups_of(bodies)
         # Fixed groups that the whole moving cluster cannot reach before ``best`` hold no
@@ -428,6 +436,8 @@ class SphereSet:
             found_k.append(k)
             found_j.append(j)
             best = min(best, float(t.min(initial=np.inf)))
+            if best < stop_below:
+                break
         return best
 
     def close_pairs(
@@ -486,13 +496,19 @@ class SphereSet:
 
 
 def analytic_contact(
-    scene: SphereSet, moving: MovingSpheres, max_travel: float, tolerance: float
+    scene: SphereSet,
+    moving: MovingSpheres,
+    max_travel: float,
+    tolerance: float,
+    min_travel: float = 0.0,
 ) -> Contact | None:
     """First contact by exact time of impact.
 
     The returned travel is the impact travel backed off by a few units of round-off, so
     that every sphere gap at the final position is ≥ 0 in floating point; it is then also
-    ≤ ``tolerance`` for the touching pair.
+    ≤ ``tolerance`` for the touching pair. If the cluster is found to stop before
+    ``min_travel``, that earlier impact is returned at once, without partners (the
+    caller discards it).
 
     Raises
     ------
@@ -500,9 +516,11 @@ def analytic_contact(
         If ``moving`` already overlaps the set at travel 0 (the caller must start it
         outside the aggregate).
     """
-    travel, k, j = scene.impact(moving, max_travel, tolerance)
+    travel, k, j = scene.impact(moving, max_travel, tolerance, min_travel)
     if not np.isfinite(travel):
         return None
+    if travel < min_travel:
+        return Contact(travel=travel, partners=())
     magnitude = float(np.abs(moving.centres).max()) + moving.max_radius + travel
     backoff = 64.0 * np.finfo(float).eps * magnitude
     while True:

@@ -93,6 +93,51 @@ def test_same_seed_gives_an_identical_placements_file(tmp_path):
     assert first != (tmp_path / "c" / "placements.json").read_bytes()
 
 
+@pytest.mark.parametrize("backend", ["spheres", "exact"])
+@pytest.mark.parametrize("select", ["core_cm", "aggregate_cm"])
+def test_discarding_losing_candidates_early_changes_no_placement(monkeypatch, backend, select):
+    import scarlet.build
+
+    doc = config_doc(
+        backend=backend, cone_aperture_deg=50.0, n_rays=5, n_orientations=4, select=select
+    )
+    doc["sizes"] = {"values": [2.0, 3.0, 4.0, 2.5] * 2}
+    doc["core"] = {"shape": "ellipsoid", "axes": [10.0, 7.0, 5.0], "size": 10.0}
+    early: list[float] = []
+    original = scarlet.build.Grower.place_next
+
+    def spy(grower):
+        first_contact = grower.scene.first_contact
+
+        def recording(*args, min_travel=0.0, **kwargs):
+            contact = first_contact(*args, min_travel=min_travel, **kwargs)
+            if contact is not None and contact.travel < min_travel:
+                early.append(min_travel - contact.travel)
+            return contact
+
+        grower.scene.first_contact = recording
+        return original(grower)
+
+    monkeypatch.setattr(scarlet.build.Grower, "place_next", spy)
+    pruned = grow(make(doc)).aggregate.to_json()
+    assert early, "no candidate was discarded early"
+    # Without the bound every candidate is searched to its exact contact.
+    monkeypatch.setattr(scarlet.build, "entry_travel", lambda *args: -math.inf)
+    full = grow(make(doc)).aggregate.to_json()
+    assert json.dumps(pruned) == json.dumps(full)
+
+
+def test_entry_travel_is_where_the_path_enters_the_ball():
+    from scarlet.build import entry_travel
+
+    start, ray, target = np.array([10.0, 0, 0]), np.array([1.0, 0, 0]), np.zeros(3)
+    # The path start − s·ray runs through the target: it enters the ball of radius 3 at 7.
+    assert entry_travel(start, ray, target, 3.0) == pytest.approx(7.0, abs=1e-4)
+    assert entry_travel(start, ray, target, 3.0) < 7.0
+    # A path passing at distance 2 from the target never comes within 1.
+    assert entry_travel(start, ray, np.array([0.0, 2.0, 0.0]), 1.0) == math.inf
+
+
 def test_fixed_direction_with_zero_aperture_places_along_it():
     direction = np.array([1.0, 2.0, 2.0]) / 3.0
     result = grow(make(config_doc(cone_aperture_deg=0.0, direction=direction.tolist())))
