@@ -6,7 +6,8 @@ Measures, in one run so that the ratios compare like with like:
 * time per placed particle around N = 100, 500 and 1000 in one growing aggregate
   (target: N = 1000 within 2× of N = 100);
 * the 27Sk21 loose setup end to end (Ω = 1°, N_r = N_o = 1, 750 particles);
-* with ``--backend exact``: EJ15 tight (Ω = 50°, N_r = 30, N_o = 10, 207 particles).
+* EJ15 tight (Ω = 50°, N_r = 30, N_o = 10, 207 particles) with and without the
+  candidate bound (``min_travel``: losing candidates are not refined), same aggregate.
 
 Preprocessing (sphere packing, convex decomposition) is cached and done before timing.
 """
@@ -14,11 +15,13 @@ Preprocessing (sphere packing, convex decomposition) is cached and done before t
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from pathlib import Path
 
 import numpy as np
 
+import scarlet.build
 from scarlet.build import Grower
 from scarlet.config import load_config
 
@@ -105,9 +108,19 @@ def main() -> None:
     overrides = {"placement.backend": backend}
     seconds, n, porosity = end_to_end(EXAMPLES / "27Sk21_loose.toml", overrides)
     print(f"27Sk21 loose ({backend}): {n} particles in {seconds:.1f} s, porosity {porosity:.3f}")
-    if backend == "exact":
-        seconds, n, porosity = end_to_end(EXAMPLES / "EJ15_tight.toml", overrides)
-        print(f"EJ15 tight ({backend}): {n} particles in {seconds:.1f} s, porosity {porosity:.3f}")
+
+    bounded, n, porosity = end_to_end(EXAMPLES / "EJ15_tight.toml", overrides)
+    search_all = scarlet.build.entry_travel
+    scarlet.build.entry_travel = lambda *args: -math.inf  # every candidate refined
+    try:
+        unbounded, _, porosity_unbounded = end_to_end(EXAMPLES / "EJ15_tight.toml", overrides)
+    finally:
+        scarlet.build.entry_travel = search_all
+    assert porosity_unbounded == porosity, "the candidate bound changed the aggregate"
+    print(
+        f"EJ15 tight ({backend}): {n} particles in {bounded:.1f} s with the candidate bound, "
+        f"{unbounded:.1f} s without, ratio {unbounded / bounded:.2f}x; porosity {porosity:.3f}"
+    )
 
 
 if __name__ == "__main__":
