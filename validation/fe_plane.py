@@ -451,7 +451,7 @@ def _advice(stats: Stats, methods: list[Setting]) -> str:
                     f"{number(float(errors.mean()), 2)}, largest "
                     f"{number(float(np.abs(errors).max()), 2)}"
                 )
-    return (
+    text = (
         "Against exact geometry (mesh envelope): " + "; ".join(parts) + ". One inscribed "
         "sphere per particle, as in the original particle-pair study, lets elongated and "
         "flat particles pass through each other until their inscribed spheres touch: their "
@@ -459,3 +459,17 @@ def _advice(stats: Stats, methods: list[Setting]) -> str:
         "realistic N_sp the contacts approach the real ones. For non-spherical pairs use "
         "the exact backend, or the sphere backend with a few hundred spheres per particle."
     )
+    single = [
+        value["spheres"][0]
+        for key, value in stats.items()
+        if key[4] == "spheres" and key[5] == methods[1].label() and "spheres" in value
+    ]
+    if single and min(single) < 0.0:
+        text += (
+            f" The spheres envelope at {methods[1].label()} is no envelope of the "
+            "particles at all: the hull of one inscribed sphere per particle holds a "
+            "fraction of their volume, so the porosity computed with it falls to "
+            f"{number(min(single), 3)} (the flattest, most elongated pair); that envelope "
+            "is only meaningful when the spheres fill the particles."
+        )
+    return text
