@@ -109,6 +109,34 @@ def test_rows_pass_and_fail_by_their_check():
     assert measured.measured_only and measured.passed
 
 
+def test_a_differing_comparison_is_reported_but_is_not_a_failure(tmp_path):
+    from validation.report import write_report
+    from validation.results import Section
+
+    differ = Row(
+        "agg: porosity", "spheres", "mesh", "N_sp=300", 0.50, 0.45, 0.01, kind="comparison"
+    )
+    agree = Row(
+        "agg: porosity", "spheres", "spheres", "N_sp=300", 0.50, 0.505, 0.01, kind="comparison"
+    )
+    broken = Row("pair", "exact", "mesh", "x", 0.2, 0.25, 0.002)
+    assert not differ.passed and not differ.failed and agree.passed
+    assert broken.failed
+    section = Section("s", "S", rows=[differ, agree])
+    assert (section.n_failed, section.n_comparisons, section.n_differ, section.n_claims) == (
+        0,
+        2,
+        1,
+        0,
+    )
+    text = write_report(tmp_path, "t", [section]).read_text(encoding="utf-8")
+    assert "every check passed; 1 of 2 backend comparisons agree" in text
+    assert "**differs**" in text and "| agrees |" in text
+    assert Section("t", "T", rows=[broken, differ]).n_failed == 1
+    with pytest.raises(ValueError, match="unknown kind"):
+        Row("c", "b", "e", "s", 0.0, 0.0, 1.0, kind="guess")
+
+
 def test_results_csv_has_the_exact_header_and_full_precision():
     text = results_csv([Row("two, spheres", "exact", "mesh", "N=1", 0.2, 0.2000123, 0.002)])
     lines = text.splitlines()

@@ -74,6 +74,9 @@ def run_validate_command(args: argparse.Namespace) -> int:
     result = run_suite(args.out, args.quick, args.jobs, args.data, args.only, args.fresh)
     for section in result.sections:
         state = "ok" if section.n_failed == 0 else f"{section.n_failed} FAILED"
+        if section.n_comparisons:
+            agree = section.n_comparisons - section.n_differ
+            state += f"; {agree} of {section.n_comparisons} comparisons agree"
         print(f"{section.title:<45} {len(section.rows):>5} rows  {state}")
     print(f"report: {result.report} ({result.elapsed_s / 60:.1f} min)")
     if result.n_failed:

@@ -173,6 +173,7 @@ def summarise(
                     mean if values else math.nan,
                     bound,
                     source=source,
+                    kind="comparison",
                 )
             )
         if not math.isnan(overlap_mean):

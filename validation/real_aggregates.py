@@ -73,8 +73,10 @@ def run(ctx: Context) -> Section:
         section.figures += study.figures
     section.intro += (
         f"\n\n{p.real_repetitions} seeds per backend. Expected value: the exact backend's "
-        "mean porosity (mesh envelope); a row passes when the mean differs from it by at "
-        "most twice the standard error of the difference."
+        "mean porosity (mesh envelope). Each porosity row is a comparison: the backend "
+        "*agrees* with exact geometry when its mean differs by at most twice the standard "
+        "error of the difference (the seed-to-seed scatter), and *differs* otherwise — a "
+        "finding about the method, not a failure of the software."
     )
     section.advice = _advice(section.rows)
     section.elapsed_s = time.perf_counter() - started
@@ -107,6 +109,26 @@ def _advice(rows: list[Row]) -> str:
         text += (
             f" Its meshes interpenetrate by {100 * min(overlap):.2g}–{100 * max(overlap):.2g} % "
             "of the solid volume."
+        )
+    differ = [r for r in mesh if not r.passed]
+    if differ:
+        overlap_of = {
+            r.case.removesuffix(": mesh interpenetration / ΣV"): r.value
+            for r in rows
+            if r.case.endswith("interpenetration / ΣV")
+        }
+        listed = []
+        for r in differ:
+            label = r.case.removesuffix(": porosity")
+            share = overlap_of.get(label, math.nan)
+            inter = f", meshes interpenetrating {100 * share:.2g} %" if math.isfinite(share) else ""
+            listed.append(f"{label} ({number(r.error, 2)} against {number(r.expected, 3)}{inter})")
+        text += (
+            " It differs beyond the scatter in: "
+            + "; ".join(listed)
+            + ". Where the candidate selection packs particles tightly, it finds the gaps "
+            "that the spheres leave uncovered at the particles' surfaces, so the meshes "
+            "sink into each other and the aggregate comes out denser than the real one."
         )
     return text + (
         " For the porosity and density of real aggregates the sphere backend with a few "

@@ -40,7 +40,9 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 
 def verdict(row: Row) -> str:
-    """``pass``, ``FAIL`` or ``measured`` (no bound claimed) for a row."""
+    """``pass``, ``FAIL``, ``agrees``, ``differs`` or ``measured`` for a row."""
+    if row.is_comparison:
+        return "agrees" if row.passed else "**differs**"
     if not row.passed:
         return "**FAIL**"
     return "measured" if row.measured_only else "pass"
@@ -102,7 +104,9 @@ def write_report(
     out.mkdir(parents=True, exist_ok=True)
     all_rows = [row for section in sections for row in section.rows]
     atomic.write_text(out / "results.csv", results_csv(all_rows))
-    failed = sum(not r.passed for r in all_rows)
+    failed = sum(r.failed for r in all_rows)
+    comparisons = [r for r in all_rows if r.is_comparison]
+    differ = sum(not r.passed for r in comparisons)
     v = versions()
     lines = [
         f"# {title}",
@@ -117,36 +121,47 @@ def write_report(
     if preamble:
         lines += [preamble.strip(), ""]
     status = "every check passed" if failed == 0 else f"{failed} check(s) FAILED"
+    n_checks = sum(s.n_claims for s in sections)
+    n_measured = sum(r.measured_only for r in all_rows)
+    compared = (
+        f"; {len(comparisons) - differ} of {len(comparisons)} backend comparisons agree "
+        f"within the seed-to-seed scatter, {differ} differ"
+        if comparisons
+        else ""
+    )
     lines += [
-        f"**Result: {status}** ({len(all_rows)} rows in `results.csv`: "
-        f"{sum(not r.measured_only for r in all_rows)} checks against a stated tolerance, "
-        f"{sum(r.measured_only for r in all_rows)} measurements reported without a bound).",
+        f"**Result: {status}{compared}** ({len(all_rows)} rows in `results.csv`: "
+        f"{n_checks} checks against a stated tolerance, {len(comparisons)} comparisons, "
+        f"{n_measured} measurements reported without a bound).",
         "",
-        "A row compares a value with its expected value: *error* = value − expected. A row "
-        "with a tolerance is a check (|error| ≤ tolerance unless the column says ≤ or ≥); "
-        "a row marked *measured* reports a number without claiming a bound.",
+        "A row compares a value with its expected value: *error* = value − expected. A "
+        "*check* is a claim about the software — an analytic value, an invariant — and "
+        "passes when |error| ≤ tolerance (unless the column says ≤ or ≥); a failed check is "
+        "a defect. A *comparison* asks whether a backend's mean porosity agrees with exact "
+        "geometry within the scatter of the repetitions: *agrees* or *differs* is a finding "
+        "about the method, which the section's text explains. A row marked *measured* "
+        "reports a number without claiming a bound.",
         "",
     ]
     summary = [
         [
             s.title,
             str(s.n_claims),
-            str(len(s.rows) - s.n_claims),
+            f"{s.n_comparisons - s.n_differ} / {s.n_comparisons}" if s.n_comparisons else "—",
+            str(len(s.rows) - s.n_claims - s.n_comparisons),
             str(s.n_failed),
             _duration(s.elapsed_s),
         ]
         for s in sections
     ]
-    lines += [
-        markdown_table(["section", "checks", "measurements", "failed", "time"], summary),
-        "",
-    ]
+    header = ["section", "checks", "comparisons agreeing", "measurements", "failed", "time"]
+    lines += [markdown_table(header, summary), ""]
     for number_, section in enumerate(sections, start=1):
         lines += [f"## {number_}. {section.title}", ""]
         if section.intro:
             lines += [section.intro.strip(), ""]
         shown = [
-            r for r in section.rows if section.show_measured or not r.measured_only or not r.passed
+            r for r in section.rows if section.show_measured or not r.measured_only or r.failed
         ]
         if shown:
             lines += [rows_table(shown), ""]

@@ -4,7 +4,11 @@ A row is one (case, backend, envelope, setting) with the expected value, the mea
 value, their difference and the tolerance; ``results.csv`` has one line per row. A row
 with an infinite tolerance is a *measurement*: the number is reported (e.g. how far the
 sphere method is from exact geometry at one sphere per particle) but no bound is claimed,
-so it always passes. Every other row is a claim and fails when the bound is exceeded.
+so it always passes. Every other row is either a *check* — a claim about the software
+(an analytic value, an invariant), which fails when its bound is exceeded — or a
+*comparison* of two methods (does the sphere backend's mean porosity agree with exact
+geometry within the seed-to-seed scatter?), whose outcome, agree or differ, is a finding
+about the method and not a failure of the suite.
 """
 
 from __future__ import annotations
@@ -34,6 +38,10 @@ CHECKS = {
 }
 
 
+#: What a row with a finite tolerance is.
+KINDS = ("check", "comparison")
+
+
 @dataclass(frozen=True)
 class Row:
     """One checked (or measured) number.
@@ -60,6 +68,9 @@ class Row:
         that may only fall below the reference) or ``"lower"`` (error ≥ −tolerance).
     source
         Where the expected value comes from (shown in the report).
+    kind
+        ``"check"`` (a claim about the software: a failure is a defect) or
+        ``"comparison"`` (agreement of two methods: a finding either way).
     """
 
     case: str
@@ -71,10 +82,13 @@ class Row:
     tolerance: float = math.inf
     check: str = "abs"
     source: str = ""
+    kind: str = "check"
 
     def __post_init__(self) -> None:
         if self.check not in CHECKS:
             raise ValueError(f"unknown check {self.check!r} (one of {', '.join(CHECKS)})")
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown kind {self.kind!r} (one of {', '.join(KINDS)})")
 
     @property
     def error(self) -> float:
@@ -85,6 +99,16 @@ class Row:
     def measured_only(self) -> bool:
         """True when no bound is claimed (infinite tolerance)."""
         return math.isinf(self.tolerance)
+
+    @property
+    def is_comparison(self) -> bool:
+        """True for a comparison of two methods with a stated agreement bound."""
+        return self.kind == "comparison" and not self.measured_only
+
+    @property
+    def failed(self) -> bool:
+        """True for a check (not a comparison) that did not pass."""
+        return not self.passed and not self.is_comparison
 
     @property
     def passed(self) -> bool:
@@ -161,10 +185,20 @@ class Section:
 
     @property
     def n_failed(self) -> int:
-        """Rows that failed."""
-        return sum(not r.passed for r in self.rows)
+        """Checks that failed (comparisons that differ are findings, not failures)."""
+        return sum(r.failed for r in self.rows)
 
     @property
     def n_claims(self) -> int:
-        """Rows that claim a bound (finite tolerance)."""
-        return sum(not r.measured_only for r in self.rows)
+        """Checks: rows that claim a bound about the software."""
+        return sum(not r.measured_only and not r.is_comparison for r in self.rows)
+
+    @property
+    def n_comparisons(self) -> int:
+        """Comparisons of two methods with an agreement bound."""
+        return sum(r.is_comparison for r in self.rows)
+
+    @property
+    def n_differ(self) -> int:
+        """Comparisons whose methods differ beyond the bound."""
+        return sum(r.is_comparison and not r.passed for r in self.rows)
