@@ -46,6 +46,7 @@ def run(ctx: Context) -> Section:
     p = ctx.profile
     section = Section("real_aggregates", TITLE, intro=__doc__.split("\n\n", 1)[1].strip())
     studies = []
+    kinds: dict[str, tuple[str, str]] = {}
     for name in p.real_aggregates:
         for setup in p.real_setups:
             for order in p.real_orders:
@@ -54,6 +55,7 @@ def run(ctx: Context) -> Section:
                     label = f"{name} {setup}, {order} order, {shapes}"
                     figure = f"real_{name}_{setup}_{order}_{shapes}.png"
                     studies.append((label, figure, doc))
+                    kinds[label] = (setup, shapes)
     # One pool for every build, so that the workers stay busy across configurations.
     specs = [
         spec
@@ -78,7 +80,7 @@ def run(ctx: Context) -> Section:
         "error of the difference (the seed-to-seed scatter), and *differs* otherwise — a "
         "finding about the method, not a failure of the software."
     )
-    section.advice = _advice(section.rows)
+    section.advice = _advice(section.rows, kinds)
     section.elapsed_s = time.perf_counter() - started
     return section
 
@@ -91,48 +93,48 @@ def _expected_cost(spec: RunSpec) -> float:
     return float(candidates * sizes.get("replicate", 1) * (2 if spec.check_repeat else 1))
 
 
-def _advice(rows: list[Row]) -> str:
-    """What the real-aggregate rows say about the sphere backend."""
+def _advice(rows: list[Row], kinds: dict[str, tuple[str, str]]) -> str:
+    """What the real-aggregate rows say about the sphere backend, by particle shape and
+    setup (``kinds``: configuration label → (setup, particle shapes))."""
     mesh = [r for r in rows if r.backend == "spheres" and r.envelope == "mesh"]
-    overlap = [r.value for r in rows if r.case.endswith("interpenetration / ΣV")]
     if not mesh:
         return "No sphere-backend build finished."
-    agree = [r for r in mesh if r.passed]
-    worst = max(mesh, key=lambda r: abs(r.error) if math.isfinite(r.error) else math.inf)
-    text = (
-        f"In {len(agree)} of {len(mesh)} configurations the sphere backend's mean porosity "
-        "(mesh envelope) cannot be told from exact geometry's within the seed-to-seed "
-        f"scatter; the largest difference is {number(worst.error, 2)} "
-        f"({worst.case.removesuffix(': porosity')}, exact {number(worst.expected, 3)})."
-    )
-    if overlap:
-        text += (
-            f" Its meshes interpenetrate by {100 * min(overlap):.2g}–{100 * max(overlap):.2g} % "
-            "of the solid volume."
+    overlap_of = {
+        r.case.removesuffix(": mesh interpenetration / ΣV"): r.value
+        for r in rows
+        if r.case.endswith("interpenetration / ΣV")
+    }
+    groups: dict[tuple[str, str], list[Row]] = {}
+    for row in mesh:
+        groups.setdefault(kinds[row.case.removesuffix(": porosity")], []).append(row)
+    parts = []
+    for (setup, shapes), group in sorted(groups.items(), key=lambda item: item[0][::-1]):
+        errors = [r.error for r in group if math.isfinite(r.error)]
+        overlaps = [
+            overlap_of[label]
+            for label in (r.case.removesuffix(": porosity") for r in group)
+            if label in overlap_of and math.isfinite(overlap_of[label])
+        ]
+        agree = sum(r.passed for r in group)
+        text = (
+            f"{shapes}, {setup}: agrees in {agree} of {len(group)} configurations, "
+            f"difference {number(min(errors), 2)} to {number(max(errors), 2)}"
         )
-    differ = [r for r in mesh if not r.passed]
-    if differ:
-        overlap_of = {
-            r.case.removesuffix(": mesh interpenetration / ΣV"): r.value
-            for r in rows
-            if r.case.endswith("interpenetration / ΣV")
-        }
-        listed = []
-        for r in differ:
-            label = r.case.removesuffix(": porosity")
-            share = overlap_of.get(label, math.nan)
-            inter = f", meshes interpenetrating {100 * share:.2g} %" if math.isfinite(share) else ""
-            listed.append(f"{label} ({number(r.error, 2)} against {number(r.expected, 3)}{inter})")
-        text += (
-            " It differs beyond the scatter in: "
-            + "; ".join(listed)
-            + ". Where the candidate selection packs particles tightly, it finds the gaps "
-            "that the spheres leave uncovered at the particles' surfaces, so the meshes "
-            "sink into each other and the aggregate comes out denser than the real one."
-        )
-    return text + (
-        " For the porosity and density of real aggregates the sphere backend with a few "
-        "hundred spheres per particle is a fast stand-in where these rows agree; for "
-        "contacts, printed replicas, or any configuration where they do not, use the exact "
-        "backend."
+        if overlaps:
+            text += f", meshes interpenetrating {100 * max(overlaps):.2g} % at most"
+        parts.append(text)
+    return (
+        "The sphere backend (N_sp = 300, mesh envelope) against exact geometry, by particle "
+        "shape and setup — "
+        + "; ".join(parts)
+        + ". A sphere is its own single inscribed sphere, so with spherical particles the "
+        "two backends collide the same solids and agree. An ellipsoid packed with a few "
+        "hundred spheres keeps parts of its surface uncovered: particles sink into each "
+        "other there (the interpenetration column), every contact ends a little closer, and "
+        "the aggregate comes out denser than exact geometry; the more candidates the "
+        "selection compares (tight setups keep the most compact of N_r × N_o), the more "
+        "surely it finds those gaps. For porosity studies of non-spherical particles in "
+        "tight setups, and for contacts or printed replicas, use the exact backend; the "
+        "sphere backend is a fast stand-in for spheres and, within the difference shown, "
+        "for loose setups."
     )

@@ -54,18 +54,26 @@ class RecordStore:
 
     def __init__(self, folder: str | Path):
         self.folder = Path(folder)
+        self.hits = 0
+        self.seconds_reused = 0.0
 
     def path(self, spec: RunSpec) -> Path:
         """The file of ``spec``'s record."""
         return self.folder / f"{spec_key(spec)}.json"
 
     def load(self, spec: RunSpec) -> RunRecord | None:
-        """The stored record of ``spec``, or ``None`` (not run yet, or unreadable)."""
+        """The stored record of ``spec``, or ``None`` (not run yet, or unreadable).
+
+        Counts the records found (:attr:`hits`) and the build time they save
+        (:attr:`seconds_reused`).
+        """
         try:
-            data = json.loads(self.path(spec).read_text(encoding="utf-8"))
-            return RunRecord(**data)
+            record = RunRecord(**json.loads(self.path(spec).read_text(encoding="utf-8")))
         except (OSError, ValueError, TypeError):
             return None
+        self.hits += 1
+        self.seconds_reused += record.total_seconds
+        return record
 
     def save(self, spec: RunSpec, record: RunRecord) -> None:
         """Keep a finished record (atomically); failed records are not kept."""

@@ -87,5 +87,13 @@ def run_suite(
         f"{' --quick' if quick else ''}`), {ctx.jobs} worker process(es). "
         "Every number below is also in `results.csv`."
     )
+    built = sum(len(runs) for runs in ctx.built.values())
+    if store.hits:
+        preamble += (
+            f" {store.hits} of the {built} builds were finished by earlier runs into this "
+            f"folder and reused (`{FOLDER_NAME}/`; together they had taken "
+            f"{store.seconds_reused / 3600:.2g} CPU-hours), so the times below are those of "
+            "this run."
+        )
     report = write_report(folder, "scarlet validation report", sections, preamble, elapsed)
     return SuiteResult(sections, report, elapsed if math.isfinite(elapsed) else math.nan)
