@@ -1,6 +1,6 @@
 """Sweep benchmark (not a test): run `python benchmarks/bench_sweep.py`.
 
-Runs the same 16-run sweep (4 parameter sets × 4 repetitions of a 100-particle sphere
+Runs the same 16-run sweep (4 parameter sets × 4 repetitions of a 400-particle sphere
 backend build) on an embedded LocalCluster with 1 and with 2 worker processes, and
 prints both wall times and their ratio. The wall time is what a user waits for: cluster
 start-up, every build, results.csv and the summary plots. The preprocessing cache is
@@ -67,7 +67,7 @@ def timed_sweep(sweep: Path, out: Path, workers: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--replicate", type=int, default=25, help="size table repeats (4 sizes each; 25 → 100)"
+        "--replicate", type=int, default=100, help="size table repeats (4 sizes each; 100 → 400)"
     )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
