@@ -169,34 +169,37 @@ def _arrangement_rows(ctx: Context, arrangement: Arrangement, sphere: Shape) -> 
     expected = arrangement.porosity
     source = "Steiner formula"
     rows = []
-    if arrangement.name in QUOTED:
-        quoted, digits = QUOTED[arrangement.name]
-        rows.append(
-            Row(
-                f"{arrangement.name}: quoted reference value",
-                "-",
-                "-",
-                "issue 4 / SPEC §6",
-                expected,
-                quoted,
-                digits,
-                source="Steiner formula (derived below)",
+    quotes = (
+        (
+            QUOTED,
+            "quoted reference value",
+            "issue 4 / SPEC §6",
+            expected,
+            "Steiner formula (derived below)",
+        ),
+        (
+            QUOTED_CELL,
+            "quoted lattice-cell porosity",
+            "SPEC §6",
+            arrangement.cell_porosity,
+            "1 − n·(π/6)/a³ of the unit cell (not the hull of the block)",
+        ),
+    )
+    for table, what, origin, derived, derivation in quotes:
+        if arrangement.name in table:
+            quoted, digits = table[arrangement.name]
+            rows.append(
+                Row(
+                    f"{arrangement.name}: {what}",
+                    "-",
+                    "-",
+                    origin,
+                    derived,
+                    quoted,
+                    digits,
+                    source=derivation,
+                )
             )
-        )
-    if arrangement.name in QUOTED_CELL:
-        quoted, digits = QUOTED_CELL[arrangement.name]
-        rows.append(
-            Row(
-                f"{arrangement.name}: quoted lattice-cell porosity",
-                "-",
-                "-",
-                "SPEC §6",
-                arrangement.cell_porosity,
-                quoted,
-                digits,
-                source="1 − n·(π/6)/a³ of the unit cell (not the hull of the block)",
-            )
-        )
     rows.append(
         Row(
             f"{arrangement.name}: Steiner formula, numerical check",
