@@ -209,7 +209,7 @@ class Grower:
                         -ray,
                         2.0 * reach,
                         tolerance,
-                        min_travel=max(entry, 0.0),
+                        min_travel=entry,
                     )
                     if contact is None:
                         self.misses += 1

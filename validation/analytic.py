@@ -27,6 +27,7 @@ from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.evaluate import evaluate_aggregate
 from scarlet.registry import get_backend
 from scarlet.shapes import Shape, load_shape
+from validation.compare import study_specs
 from validation.context import Context
 from validation.geometry import (
     Arrangement,
@@ -40,7 +41,7 @@ from validation.geometry import (
 )
 from validation.report import markdown_table, number
 from validation.results import Row, Section
-from validation.runs import RunRecord, RunSpec, Setting
+from validation.runs import RunRecord, Setting
 
 TITLE = "Analytic cases"
 
@@ -111,20 +112,15 @@ def _two_spheres(ctx: Context) -> list[Row]:
     for ratio in ctx.profile.analytic_ratios:
         for setup in SETUPS:
             doc = two_sphere_document(ratio, setup, ctx.profile.realistic_n_spheres)
-            for setting in sphere_settings(ctx):
-                for k, seed in enumerate(ctx.profile.analytic_seeds):
-                    specs.append(
-                        RunSpec(
-                            f"two spheres {ratio:g}:1, {setup}",
-                            setting,
-                            seed,
-                            doc,
-                            ".",
-                            measure_overlap=setting.backend == "spheres",
-                            check_repeat=k == 0,
-                        )
-                    )
-                    cases.append((ratio, setup))
+            group = study_specs(
+                doc,
+                ".",
+                f"two spheres {ratio:g}:1, {setup}",
+                sphere_settings(ctx),
+                ctx.profile.analytic_seeds,
+            )
+            specs += group
+            cases += [(ratio, setup)] * len(group)
     records = ctx.run(specs, TITLE)
     groups: dict[tuple[float, str, str, str], list[RunRecord]] = {}
     for (ratio, setup), record in zip(cases, records, strict=True):

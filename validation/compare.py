@@ -25,7 +25,7 @@ from typing import Any
 
 from scarlet.config import read_document
 from validation.invariants import invariant_rows
-from validation.record_store import FOLDER_NAME, RecordStore
+from validation.record_store import RecordStore
 from validation.report import markdown_table, number, write_report
 from validation.results import Figure, Row, Section
 from validation.runs import (
@@ -339,9 +339,7 @@ def compare_config(
     document = read_document(path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    store = RecordStore(out / FOLDER_NAME)
-    if fresh:
-        store.clear()
+    store = RecordStore.of_report(out, fresh)
     study = compare_study(
         document,
         path.resolve().parent,

@@ -28,12 +28,13 @@ from scarlet.errors import ScarletError
 from scarlet.plots import plot_xy
 from scarlet.shapes import Shape, load_shape
 from validation.analytic import sphere_tolerance
+from validation.compare import study_specs
 from validation.context import Context
 from validation.figures import fe_maps
 from validation.geometry import ball_pair_porosity
 from validation.report import markdown_table, number
 from validation.results import Figure, Row, Section
-from validation.runs import RunRecord, RunSpec, Setting, mean_std
+from validation.runs import RunRecord, Setting, mean_std
 
 TITLE = "Flatness–elongation plane"
 GRID = (0.25, 0.5, 0.75, 1.0)
@@ -106,20 +107,9 @@ def run(ctx: Context) -> Section:
         for ratio in p.fe_ratios:
             for setup in SETUPS:
                 doc = document(files[(e, f)], ratio, setup, p.realistic_n_spheres)
-                for setting in settings(ctx):
-                    for k, seed in enumerate(seeds):
-                        specs.append(
-                            RunSpec(
-                                _group(e, f, ratio, setup),
-                                setting,
-                                seed,
-                                doc,
-                                ".",
-                                measure_overlap=setting.backend == "spheres",
-                                check_repeat=k == 0,
-                            )
-                        )
-                        keys.append((e, f, ratio, setup))
+                group = study_specs(doc, ".", _group(e, f, ratio, setup), settings(ctx), seeds)
+                specs += group
+                keys += [(e, f, ratio, setup)] * len(group)
     records = ctx.run(specs, TITLE)
     stats = _statistics(keys, records)
     rows = _rows(stats, settings(ctx), load_shape(ShapeSpec.of(str(files[(1.0, 1.0)]))))

@@ -57,6 +57,14 @@ class RecordStore:
         self.hits = 0
         self.seconds_reused = 0.0
 
+    @classmethod
+    def of_report(cls, report_dir: str | Path, fresh: bool = False) -> RecordStore:
+        """The store of a report folder (``report_dir/records``), emptied if ``fresh``."""
+        store = cls(Path(report_dir) / FOLDER_NAME)
+        if fresh:
+            store.clear()
+        return store
+
     def path(self, spec: RunSpec) -> Path:
         """The file of ``spec``'s record."""
         return self.folder / f"{spec_key(spec)}.json"

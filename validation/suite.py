@@ -75,9 +75,7 @@ def run_suite(
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     profile = QUICK if quick else FULL
-    store = RecordStore(folder / FOLDER_NAME)
-    if fresh:
-        store.clear()
+    store = RecordStore.of_report(folder, fresh)
     ctx = Context(folder, profile, shared_data_dir(data), jobs or os.cpu_count() or 1, store)
     chosen = list(CASES) if not only else [n for n in CASES if n in only]
     sections = [run_case(name, ctx) for name in chosen]
