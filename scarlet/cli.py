@@ -121,11 +121,14 @@ def _run_build(args: argparse.Namespace) -> int:
 
 
 def _summary_text(doc: dict[str, Any], out: Path) -> str:
+    from scarlet.plots import length_unit_label
+
+    unit = doc.get("config", {}).get("material", {}).get("length_unit")
     lines = [
         f"aggregate of {doc['n_particles']} particles "
         f"({doc['backend']} backend, seed {doc['seed']})",
         f"  porosity     {doc['porosity']:.4f}  ({doc['envelope']} envelope)",
-        f"  size D_agg   {doc['size']:.4g}",
+        f"  size D_agg   {doc['size']:.4g}" + (f" {length_unit_label(unit)}" if unit else ""),
         f"  density      {doc['density']:.4g} kg/m³",
         f"  coordination {doc['coordination_number']:.3f}",
         f"  time         {doc['wall_time_s']:.1f} s "

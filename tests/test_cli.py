@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -144,6 +145,8 @@ def test_demo_runs_without_files(tmp_path):
     for name in ("aggregate.png", "porosity.png", "aggregate.stl", "spheres.csv"):
         assert (tmp_path / "demo" / name).stat().st_size > 0
     assert "porosity" in run.stdout
+    # The demo's sizes are in µm, and the summary says so.
+    assert re.search(r"size D_agg\s+[\d.]+ µm", run.stdout), run.stdout
 
 
 def test_backends_lists_both():
