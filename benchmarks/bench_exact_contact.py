@@ -26,7 +26,7 @@ from scarlet.shapes import load_shape
 from scarlet_exact.backend import ExactBackend
 from scarlet_exact.printable import export_aggregate
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "stl"
+DATA = Path(__file__).resolve().parents[1] / "examples" / "shapes"
 QUERIES = 200
 
 

@@ -50,7 +50,6 @@ from scarlet.sampling import cap_directions, rotations, uniform_direction
 from scarlet.shapes import Shape, load_shape
 from scarlet.sizes import Arrival, plan_arrivals
 
-CHECKPOINT_NAME = "checkpoint.json"
 CHECKPOINT_FORMAT = 1
 
 #: Called after each placed particle with (particles placed, total, porosity).
@@ -107,6 +106,7 @@ class Grower:
     """
 
     def __init__(self, config: BuildConfig, cache_root: str | Path | bool | None = None) -> None:
+        started = time.perf_counter()
         self.config = config
         name = config.backend_name
         self.backend = get_backend(name)(config.backend_options.get(name, {}), cache_root)
@@ -145,6 +145,9 @@ class Grower:
         self.misses = 0
         self._consistent: tuple[int, dict[str, Any], int] = (0, self.rng.bit_generator.state, 0)
         self._fix(core)
+        #: Seconds spent per phase, over every session of this build (a resumed build
+        #: adds the times saved in its checkpoint).
+        self.timings = {"preprocessing": time.perf_counter() - started, "placement": 0.0}
 
     # ------------------------------------------------------------------ state
     def _fix(self, placement: Placement) -> None:
@@ -247,6 +250,7 @@ class Grower:
             "placements": placed.to_json(),
             "rng": rng_state,
             "misses": misses,
+            "timings_s": dict(self.timings),
         }
 
     def restore(self, doc: dict[str, Any], source: Path) -> None:
@@ -266,6 +270,8 @@ class Grower:
         self.rng.bit_generator.state = doc["rng"]
         self.misses = int(doc.get("misses", 0))
         self._consistent = (self.n_placed, self.rng.bit_generator.state, self.misses)
+        for phase, seconds in doc.get("timings_s", {}).items():
+            self.timings[phase] = self.timings.get(phase, 0.0) + float(seconds)
 
     # -------------------------------------------------------------------- run
     def run(
@@ -278,14 +284,16 @@ class Grower:
         Parameters
         ----------
         checkpoint
-            File to save progress to every ``[output] checkpoint_seconds`` (and removed
-            once the build is complete), or ``None``.
+            File to save progress to every ``[output] checkpoint_seconds`` and once more
+            when placement ends (so that nothing after it repeats a placement), or
+            ``None``. The caller removes it once every output is written.
         progress
             Called after every particle with (placed, total, porosity).
         """
         total = len(self.arrivals)
         every = self.config.output.checkpoint_seconds
         started = time.perf_counter()
+        before = self.timings["placement"]
         last_save = started
         try:
             while self.n_placed < total:
@@ -293,6 +301,7 @@ class Grower:
                 if progress is not None:
                     progress(self.n_placed, total, self.growth.porosity)
                 now = time.perf_counter()
+                self.timings["placement"] = before + now - started
                 if checkpoint is not None and now - last_save >= every:
                     atomic.write_json(checkpoint, self.checkpoint_document())
                     last_save = now
@@ -300,10 +309,12 @@ class Grower:
             if checkpoint is not None:
                 atomic.write_json(checkpoint, self.checkpoint_document())
             raise
-        elapsed = time.perf_counter() - started
-        return self.result(elapsed)
+        self.timings["placement"] = before + time.perf_counter() - started
+        if checkpoint is not None:
+            atomic.write_json(checkpoint, self.checkpoint_document())
+        return self.result()
 
-    def result(self, elapsed: float = math.nan) -> BuildResult:
+    def result(self) -> BuildResult:
         """The build as it stands, with its final metrics."""
         metrics = summary(self.aggregate, self.shapes, self.growth, self.history)
         metrics.update(
@@ -311,7 +322,7 @@ class Grower:
             seed=self.config.placement.seed,
             apex=self.apex_mode,
             rays_missed=self.misses,
-            wall_time_s=elapsed,
+            timings_s=dict(self.timings),
         )
         if self.apex_note:
             metrics["apex_note"] = self.apex_note

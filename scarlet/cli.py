@@ -1,8 +1,9 @@
 """The ``scarlet`` command line.
 
-``scarlet build``, ``scarlet inspect``, ``scarlet evaluate``, ``scarlet export`` and
-``scarlet backends``. A user error prints one line, ``scarlet: error: ...``, and exits
-with status 2; an interrupted build exits with 130 after saving its checkpoint.
+``scarlet build``, ``scarlet inspect``, ``scarlet evaluate``, ``scarlet export``,
+``scarlet backends`` and ``scarlet examples``. A user error prints one line,
+``scarlet: error: ...``, and exits with status 2; an interrupted build exits with 130
+after saving its checkpoint.
 """
 
 from __future__ import annotations
@@ -76,31 +77,6 @@ def _build_overrides(args: argparse.Namespace) -> dict[str, Any]:
     return overrides
 
 
-def _progress_bar(
-    enabled: bool,
-) -> tuple[Callable[[int, int, float], None] | None, Callable[[], None]]:
-    if not enabled:
-        return None, lambda: None
-    from tqdm import tqdm
-
-    bar: dict[str, Any] = {}
-
-    def update(done: int, total: int, porosity: float) -> None:
-        if "bar" not in bar:
-            bar["bar"] = tqdm(total=total, initial=done - 1, unit="particle", desc="placing",
-                              file=sys.stderr, dynamic_ncols=True)  # fmt: skip
-        bar["bar"].set_postfix_str(f"porosity {porosity:.4f}", refresh=False)
-        bar["bar"].update(done - bar["bar"].n)
-        if done == total:
-            close()
-
-    def close() -> None:
-        if "bar" in bar:
-            bar.pop("bar").close()
-
-    return update, close
-
-
 def _run_build(args: argparse.Namespace) -> int:
     from scarlet.config import load_config
     from scarlet.output import build_to_folder
@@ -109,30 +85,27 @@ def _run_build(args: argparse.Namespace) -> int:
         raise ScarletError("give a config file, or --demo for the built-in demo (not both)")
     config = load_config(None if args.demo else args.config, _build_overrides(args))
     out = args.out or Path("scarlet-out")
-    progress, close = _progress_bar(not args.no_progress)
-    try:
-        doc = build_to_folder(
-            config, out, resume=args.resume, overwrite=args.overwrite, progress=progress
-        )
-    finally:
-        close()
+    doc = build_to_folder(config, out, resume=args.resume, overwrite=args.overwrite)
     print(_summary_text(doc, out))
     return 0
 
 
 def _summary_text(doc: dict[str, Any], out: Path) -> str:
-    from scarlet.plots import length_unit_label
+    from scarlet.report_text import fractal_lines, length, phase_times, unit_of
 
-    unit = doc.get("config", {}).get("material", {}).get("length_unit")
+    unit = unit_of(doc)
     lines = [
         f"aggregate of {doc['n_particles']} particles "
         f"({doc['backend']} backend, seed {doc['seed']})",
         f"  porosity     {doc['porosity']:.4f}  ({doc['envelope']} envelope)",
-        f"  size D_agg   {doc['size']:.4g}" + (f" {length_unit_label(unit)}" if unit else ""),
+        f"  size D_agg   {length(doc['size'], unit)}",
         f"  density      {doc['density']:.4g} kg/m³",
+        f"  mass         {doc['mass']:.4g} kg",
         f"  coordination {doc['coordination_number']:.3f}",
-        f"  time         {doc['wall_time_s']:.1f} s "
-        f"({1e3 * doc['time_per_particle_s']:.1f} ms/particle)",
+        *fractal_lines(doc),
+        f"  time         {doc['wall_time_s']:.1f} s in all: "
+        + ", ".join(f"{phase} {seconds:.1f} s" for phase, seconds in phase_times(doc))
+        + f" ({1e3 * doc['time_per_particle_s']:.1f} ms per particle placed)",
     ]
     printable = doc.get("printable")
     if isinstance(printable, dict) and "printable" in printable:
@@ -305,6 +278,10 @@ COMMANDS: dict[str, tuple[str, Command]] = {
         "ensembles and parameter sweeps, on all cores or a Dask cluster",
         _delegate("scarlet.sweep", "configure_sweep_parser", "run_sweep_command"),
     ),
+    "examples": (
+        "copy the example configs, shapes and size tables into a folder",
+        _delegate("scarlet.examples_files", "configure_examples_parser", "run_examples_command"),
+    ),
     "validate": (
         "run the validation suite (both backends against analytic values)",
         _delegate("validation.cli", "configure_validate_parser", "run_validate_command"),
@@ -333,14 +310,22 @@ def parser() -> argparse.ArgumentParser:
     return top
 
 
+_WITH_PROGRESS = ("build", "inspect", "evaluate", "export")
+
+
 def _terminate(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``scarlet`` command; returns the exit status."""
+    from scarlet import progress
+
     args = parser().parse_args(argv)
     signal.signal(signal.SIGTERM, _terminate)
+    # Sweeps and the validation report progress their own way (their builds run in
+    # worker processes); the other long commands show a bar per phase on stderr.
+    progress.enable(args.command in _WITH_PROGRESS and not getattr(args, "no_progress", False))
     try:
         return int(args.run(args))
     except ScarletError as exc:

@@ -461,38 +461,13 @@ def load_config(
     Parameters
     ----------
     path
-        TOML file; ``None`` gives the built-in demo config.
+        TOML file; ``None`` gives the built-in demo config (the shipped ``demo.toml``).
     overrides
         Dotted keys to set before validation (command-line flags, sweep grids).
     """
     if path is None:
-        doc, base = demo_document(), Path.cwd()
-    else:
-        doc, base = read_document(path), Path(path).resolve().parent
+        from scarlet.examples_files import example_file
+
+        path = example_file("demo.toml")
+    doc, base = read_document(path), Path(path).resolve().parent
     return BuildConfig.from_dict(apply_overrides(doc, overrides or {}), base)
-
-
-def demo_document() -> dict[str, Any]:
-    """The built-in demo: a coarse ash core coated with fine ash (no files needed)."""
-    from importlib.resources import files
-
-    table = files("scarlet") / "data" / "27Sk21_coating_counts.csv"
-    return {
-        "core": {"shape": "coarse_ash", "size": 270.0, "kind": "equivalent_diameter"},
-        "coating": [{"shape": "fine_ash", "subdivisions": 3}],
-        "sizes": {
-            "file": str(table),
-            "kind": "equivalent_diameter",
-            "min": 32.0,
-            "replicate": 2,
-            "order": "random",
-        },
-        "placement": {
-            "backend": "spheres",
-            "cone_aperture_deg": 1.0,
-            "n_rays": 1,
-            "n_orientations": 1,
-            "seed": 1,
-        },
-        "spheres": {"n_spheres": 100},
-    }

@@ -4,8 +4,8 @@ Each run lives in its own folder, ``runs/pPPP-rRR/``: the normal output folder o
 ``scarlet build`` plus ``run.json``, which records what the run is (its build config
 document, base folder and seed) and, once it has finished, how long it took. A folder is
 
-* **complete** when it has ``metrics.json`` and no ``checkpoint.json`` — it is never
-  built again;
+* **complete** when its ``metrics.json`` says ``"complete": true`` (the marker every
+  build writes last, :mod:`scarlet.folder_state`) — it is never built again;
 * **interrupted** when it has ``checkpoint.json`` — the build resumes from it;
 * **new** otherwise.
 
@@ -27,18 +27,12 @@ from pathlib import Path
 from typing import Any
 
 from scarlet import atomic
-from scarlet.build import CHECKPOINT_NAME
 from scarlet.errors import ScarletError
+from scarlet.folder_state import CHECKPOINT_NAME, METRICS_NAME, is_complete
 
 RUN_RECORD = "run.json"
-METRICS_NAME = "metrics.json"
 #: Fields of ``run.json`` that identify a run; a folder whose record differs is another run.
 IDENTITY = ("seed", "base_dir", "document")
-
-
-def is_complete(folder: Path) -> bool:
-    """True if the run folder holds a finished build."""
-    return (folder / METRICS_NAME).is_file() and not (folder / CHECKPOINT_NAME).is_file()
 
 
 def read_json(path: Path) -> dict[str, Any]:
@@ -137,7 +131,10 @@ def execute_run(task: Mapping[str, Any]) -> dict[str, Any]:
             return _outcome("ok", "", record.get("run_time_s"), metrics, built=False)
         config = BuildConfig.from_dict(task["document"], task["base_dir"])
         resume = (folder / CHECKPOINT_NAME).is_file()
-        metrics = build_to_folder(config, folder, resume=resume, cache_root=task["cache_root"])
+        # Not complete and nothing to resume: whatever build files are left, start over.
+        metrics = build_to_folder(
+            config, folder, resume=resume, overwrite=not resume, cache_root=task["cache_root"]
+        )
         elapsed = time.perf_counter() - started
         record = read_json(folder / RUN_RECORD)
         atomic.write_json(folder / RUN_RECORD, {**record, "run_time_s": elapsed})

@@ -1,4 +1,10 @@
-"""Shared fixtures: a private preprocessing cache and paths to the real data."""
+"""Shared fixtures: a private preprocessing cache and the shapes the tests read.
+
+Every file a test reads is in the repository: the shipped example shapes
+(``examples/shapes``: the L-shape and the scanned particle of SCARLET-1.0, BSD-2 licence
+in ``LICENSE-SCARLET.txt``), ``tests/data/Menger2.stl`` (the study's level-2 Menger sponge,
+same licence) and meshes the fixtures generate.
+"""
 
 from __future__ import annotations
 
@@ -6,10 +12,12 @@ import os
 from pathlib import Path
 
 import pytest
+import trimesh
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED_DATA = ROOT.parent / "shared" / "data"
 EXAMPLES = ROOT / "examples"
+SHAPES = EXAMPLES / "shapes"
+TEST_DATA = Path(__file__).resolve().parent / "data"
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -22,8 +30,31 @@ def _private_cache(tmp_path_factory: pytest.TempPathFactory) -> None:
 
 
 @pytest.fixture(scope="session")
-def shared_data() -> Path:
-    """The real input data (STL shapes and grain-size tables) beside the checkout."""
-    if not SHARED_DATA.is_dir():
-        pytest.fail(f"the shared data folder {SHARED_DATA} is missing")
-    return SHARED_DATA
+def l_shape_stl() -> Path:
+    """The L-shape of SCARLET-1.0 (eight disjoint blocks in one file)."""
+    return SHAPES / "L_shaped.stl"
+
+
+@pytest.fixture(scope="session")
+def particle_stl() -> Path:
+    """The scanned volcanic particle of SCARLET-1.0 (non-convex, nearly closed)."""
+    return SHAPES / "particle.stl"
+
+
+@pytest.fixture(scope="session")
+def menger2_stl() -> Path:
+    """The level-2 Menger sponge of SCARLET-1.0 (a unit cube standing on a corner)."""
+    return TEST_DATA / "Menger2.stl"
+
+
+@pytest.fixture(scope="session")
+def open_stl(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A binary STL that stays open after merging: a sphere of diameter 2 with a cap of
+    faces removed, so that its hole is far too large to fill without ``repair``)."""
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    keep = mesh.triangles_center[:, 2] < 0.8
+    mesh.update_faces(keep)
+    mesh.remove_unreferenced_vertices()
+    path = tmp_path_factory.mktemp("open") / "open_cap.stl"
+    mesh.export(path)
+    return path

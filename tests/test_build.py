@@ -269,9 +269,9 @@ def test_exact_backend_two_equal_spheres_have_porosity_one_fifth():
 
 
 @pytest.mark.parametrize("level", [2, 3])
-def test_menger_sponges_have_the_analytic_porosity_with_the_exact_backend(shared_data, level):
+def test_menger_sponges_have_the_analytic_porosity_with_the_exact_backend(menger2_stl, level):
     expected = 1 - (20 / 27) ** level
-    for shape in (str(shared_data / "stl" / f"Menger{level}.stl"), "menger"):
+    for shape in ([str(menger2_stl)] if level == 2 else []) + ["menger"]:
         doc = {
             "core": {
                 "shape": shape,
@@ -287,12 +287,12 @@ def test_menger_sponges_have_the_analytic_porosity_with_the_exact_backend(shared
         assert abs(result.metrics["porosity"] - expected) <= 0.002, shape
 
 
-def test_exact_build_on_the_l_shape_never_interpenetrates(shared_data):
+def test_exact_build_on_the_l_shape_never_interpenetrates(l_shape_stl):
     import fcl
     from exact_support import close_pairs, mesh_objects
 
     doc = {
-        "core": {"shape": str(shared_data / "stl" / "L_shaped.stl"), "size": 10.0},
+        "core": {"shape": str(l_shape_stl), "size": 10.0},
         "coating": [{"shape": "ellipsoid", "L": 1.5, "e": 0.75, "f": 0.6, "subdivisions": 3}],
         "sizes": {"values": [1.0, 1.5, 2.0] * 8},
         "placement": {

@@ -83,8 +83,8 @@ def test_user_errors_print_one_line_and_exit_2(tmp_path, content, args, message)
     assert len(run.stderr.strip().splitlines()) == 1
 
 
-def test_inspect_reports_a_real_stl(shared_data):
-    run = scarlet("inspect", str(shared_data / "stl" / "L_shaped.stl"), "--json",
+def test_inspect_reports_a_real_stl(l_shape_stl):
+    run = scarlet("inspect", str(l_shape_stl), "--json",
                   "--set", "n_spheres=20")  # fmt: skip
     assert run.returncode == 0, run.stderr
     report = json.loads(run.stdout)
@@ -92,10 +92,10 @@ def test_inspect_reports_a_real_stl(shared_data):
     assert 0 < report["spheres backend"]["packing_fraction"] < 1
 
 
-def test_inspect_refuses_the_open_snowflake_clearly(shared_data):
-    run = scarlet("inspect", str(shared_data / "stl" / "snowflake.stl"))
+def test_inspect_refuses_an_open_mesh_clearly(open_stl):
+    run = scarlet("inspect", str(open_stl))
     assert run.returncode == 2
-    assert "snowflake.stl" in run.stderr and "open" in run.stderr
+    assert open_stl.name in run.stderr and "open" in run.stderr
     assert "Traceback" not in run.stderr
 
 
@@ -179,3 +179,20 @@ def test_export_makes_a_printable_stl_of_a_sphere_built_aggregate(tmp_path):
     mesh = trimesh.load(out / "export-exact" / "aggregate.stl")
     assert mesh.is_watertight
     assert mesh.body_count == 1
+
+
+def test_examples_copies_every_shipped_file_and_its_configs_load(tmp_path):
+    from scarlet.config import load_config
+    from scarlet.examples_files import examples_dir
+
+    target = tmp_path / "mine"
+    assert main(["examples", str(target)]) == 0
+    shipped = sorted(p.relative_to(examples_dir()) for p in examples_dir().rglob("*.*"))
+    copied = sorted(p.relative_to(target) for p in target.rglob("*.*"))
+    assert copied == shipped
+    assert (target / "shapes" / "LICENSE-SCARLET.txt").is_file()
+    for config in target.glob("*.toml"):
+        assert load_config(config).base_dir == target.resolve()
+    # Nothing is overwritten: a second copy into the same folder is a clear error.
+    again = scarlet("examples", str(target))
+    assert again.returncode == 2 and "not an empty folder" in again.stderr

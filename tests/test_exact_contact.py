@@ -153,9 +153,9 @@ def test_ellipsoids_on_a_sphere_never_interpenetrate(backend, sphere) -> None:
 
 
 @pytest.mark.parametrize("decomposition", ["coacd", "none"])
-def test_l_shaped_core_coated_without_interpenetration(shared_data, decomposition) -> None:
+def test_l_shaped_core_coated_without_interpenetration(l_shape_stl, decomposition) -> None:
     backend = ExactBackend({"decomposition": decomposition})
-    core_shape = load_shape(ShapeSpec.of(str(shared_data / "stl" / "L_shaped.stl")))
+    core_shape = load_shape(ShapeSpec.of(str(l_shape_stl)))
     core = backend.prepare(core_shape)
     particle = backend.prepare(load_shape(ELLIPSOID))
     scene = backend.new_scene()
@@ -166,9 +166,9 @@ def test_l_shaped_core_coated_without_interpenetration(shared_data, decompositio
     _assert_contacts_within_tolerance(aggregate, shapes, meshes, backend)
 
 
-def test_scanned_particle_core_coated_without_interpenetration(shared_data) -> None:
+def test_scanned_particle_core_coated_without_interpenetration(particle_stl) -> None:
     backend = ExactBackend({"decomposition": "none"})
-    core_shape = load_shape(ShapeSpec.of(str(shared_data / "stl" / "particle.stl")))
+    core_shape = load_shape(ShapeSpec.of(str(particle_stl)))
     core = backend.prepare(core_shape)
     particle = backend.prepare(load_shape(ELLIPSOID))
     scene = backend.new_scene()
@@ -180,9 +180,9 @@ def test_scanned_particle_core_coated_without_interpenetration(shared_data) -> N
 
 
 @pytest.mark.slow
-def test_scanned_particle_core_with_convex_parts(shared_data) -> None:
+def test_scanned_particle_core_with_convex_parts(particle_stl) -> None:
     backend = ExactBackend()
-    core_shape = load_shape(ShapeSpec.of(str(shared_data / "stl" / "particle.stl")))
+    core_shape = load_shape(ShapeSpec.of(str(particle_stl)))
     core = backend.prepare(core_shape)
     particle = backend.prepare(load_shape(ELLIPSOID))
     scene = backend.new_scene()

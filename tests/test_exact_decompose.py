@@ -44,8 +44,8 @@ def _assert_parts_are_outward_hulls(parts) -> None:
 
 
 @pytest.fixture(scope="module")
-def l_shape(shared_data):
-    return load_shape(ShapeSpec.of(str(shared_data / "stl" / "L_shaped.stl")))
+def l_shape(l_shape_stl):
+    return load_shape(ShapeSpec.of(str(l_shape_stl)))
 
 
 def test_convex_shape_is_one_part_its_hull(tmp_path) -> None:
@@ -109,8 +109,8 @@ def test_part_cap_limits_the_number_of_parts() -> None:
 
 
 @pytest.mark.slow
-def test_scanned_particle_decomposition(shared_data) -> None:
-    shape = load_shape(ShapeSpec.of(str(shared_data / "stl" / "particle.stl")))
+def test_scanned_particle_decomposition(particle_stl) -> None:
+    shape = load_shape(ShapeSpec.of(str(particle_stl)))
     backend = ExactBackend()
     body = backend.prepare(shape)
     facts = backend.describe(body)

@@ -3,9 +3,12 @@
 import math
 
 import numpy as np
+import pytest
 import trimesh
 
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+from scarlet.build import grow
+from scarlet.config import BuildConfig
 from scarlet.envelope import EnvelopePoints, HullTracker
 from scarlet.metrics import coordination, evaluate, fractal_fit
 from scarlet.shapes import centred_shape
@@ -78,12 +81,60 @@ def test_coordination_of_a_chain_is_hit_and_stick():
     assert c["coordination_max"] == 2
 
 
-def test_fractal_fit_recovers_a_power_law():
-    a = 0.5
-    history = [
-        {"n_particles": n - 1, "radius_gyration": a * (n / 1.3) ** (1 / 1.8)} for n in range(2, 60)
-    ]
-    fit = fractal_fit(history, a)
-    assert math.isclose(fit["fractal_dimension"], 1.8, rel_tol=1e-6)
-    assert math.isclose(fit["fractal_prefactor"], 1.3, rel_tol=1e-6)
-    assert fractal_fit(history[:3], a)["fractal_dimension"] is None
+def synthetic_growth(dimension: float, decades: float, rows: int = 200):
+    """V and R_g of an aggregate whose coating follows V / v = 1.3 (R_g / a)^D exactly,
+    from a core of volume 1 over ``decades`` of R_g."""
+    a, v = 0.5, 0.6
+    rg = a * np.logspace(0.0, decades, rows) * 2.0
+    return 1.3 * v * (rg / a) ** dimension, rg, v, a
+
+
+@pytest.mark.parametrize("dimension", [2.0, 3.0])
+def test_fractal_fit_recovers_a_known_mass_radius_exponent(dimension):
+    volumes, rg, v, a = synthetic_growth(dimension, decades=2.0)
+    core = volumes[0] / 4  # the coating outweighs the core from the first row on
+    fit = fractal_fit(volumes, rg, core, v, a)
+    assert fit["fractal_dimension"] == pytest.approx(dimension, rel=1e-9)
+    low, high = fit["fractal_dimension_ci95"]
+    assert low - 1e-9 <= dimension <= high + 1e-9 and high - low < 1e-6
+    assert fit["fractal_prefactor"] == pytest.approx(1.3, rel=1e-9)
+    assert fit["fractal_dimension_note"] is None
+
+
+def test_fractal_fit_ignores_the_core_dominated_start():
+    volumes, rg, v, a = synthetic_growth(2.0, decades=2.0)
+    core = volumes[50] / 2  # rows before 50: the core outweighs the coating
+    noisy = volumes.copy()
+    noisy[:50] = core * 1.01  # what a core-dominated start looks like: V barely grows
+    fit = fractal_fit(noisy, rg, core, v, a)
+    assert fit["fractal_fit_rows"] == 150
+    assert fit["fractal_dimension"] == pytest.approx(2.0, rel=1e-9)
+
+
+def test_fractal_dimension_is_missing_with_a_reason_below_a_decade():
+    volumes, rg, v, a = synthetic_growth(2.5, decades=0.9)
+    fit = fractal_fit(volumes, rg, volumes[0] / 4, v, a)
+    assert fit["fractal_dimension"] is None and fit["fractal_dimension_ci95"] is None
+    assert "decade" in fit["fractal_dimension_note"]
+    assert fit["fractal_fit_span"] == pytest.approx(10**0.9)
+
+
+def test_fractal_dimension_above_three_is_never_reported():
+    volumes, rg, v, a = synthetic_growth(4.5, decades=1.5)
+    rng = np.random.default_rng(1)
+    fit = fractal_fit(volumes * np.exp(rng.normal(0, 0.01, volumes.size)), rg, 1e-9, v, a)
+    assert fit["fractal_dimension"] is None
+    assert "not within [1, 3]" in fit["fractal_dimension_note"]
+
+
+def test_fractal_dimension_of_a_cored_build_says_why_it_is_missing():
+    # A 10-unit core coated by 40 small ellipsoids: the coating never outweighs the core.
+    doc = {
+        "core": {"shape": "sphere", "size": 10.0},
+        "coating": [{"shape": "ellipsoid", "axes": [3.0, 2.0, 1.0]}],
+        "sizes": {"values": [2.0, 3.0] * 20},
+        "spheres": {"n_spheres": 20},
+    }
+    metrics = grow(BuildConfig.from_dict(doc, ".")).metrics
+    assert metrics["fractal_dimension"] is None
+    assert "outweighs the core" in metrics["fractal_dimension_note"]

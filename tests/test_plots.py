@@ -17,7 +17,6 @@ from scarlet.meshes import placed_meshes
 from scarlet.shapes import load_shape
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-DATA = Path("/work/shared/data/stl")
 
 
 def read_png(path: Path) -> np.ndarray:
@@ -193,9 +192,9 @@ def test_plot_aggregate_simplifies_big_aggregates(tmp_path):
     assert orange.mean() > 0.01 and grey.mean() > 0.01
 
 
-def test_plot_aggregate_real_shapes(tmp_path):
-    core = trimesh.load(DATA / "Menger2.stl", force="mesh")
-    coating = trimesh.load(DATA / "particle.stl", force="mesh")
+def test_plot_aggregate_real_shapes(tmp_path, menger2_stl, particle_stl):
+    core = trimesh.load(menger2_stl, force="mesh")
+    coating = trimesh.load(particle_stl, force="mesh")
     core.merge_vertices()
     coating.merge_vertices()
     coating.apply_translation(-coating.center_mass)

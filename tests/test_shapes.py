@@ -20,20 +20,6 @@ from scarlet.errors import ConfigError, ShapeError
 from scarlet.mesh_repair import closed_mesh
 from scarlet.shapes import builtin_names, feret_diameter, load_shape, shape_report
 
-STL_NAMES = [
-    "Ellissoide_coarse_ash.stl",
-    "Ellissoide_fine_ash.stl",
-    "L_shaped.stl",
-    "Menger2.stl",
-    "Menger3.stl",
-    "ellipse.stl",
-    "particle.stl",
-    "pyramid.stl",
-    "sphere.stl",
-    *[f"particle_pairs/ParticleParticle{k}.stl" for k in range(1, 17)],
-]
-PAIR_RATIOS = (0.25, 0.5, 0.75, 1.0)
-
 
 def builtin(name: str, **params: object):
     return load_shape(ShapeSpec.of(name, params))
@@ -51,68 +37,58 @@ def assert_closed_and_centred(shape) -> None:
 # ---------------------------------------------------------------- real data
 
 
-def test_the_data_folder_holds_the_expected_files(shared_data: Path) -> None:
-    found = {p.relative_to(shared_data / "stl").as_posix() for p in shared_data.rglob("*.stl")}
-    assert found == {*STL_NAMES, "snowflake.stl"}
+@pytest.fixture
+def real_stls(l_shape_stl: Path, particle_stl: Path, menger2_stl: Path) -> list[Path]:
+    return [l_shape_stl, particle_stl, menger2_stl]
 
 
-@pytest.mark.parametrize("name", STL_NAMES)
-def test_every_real_stl_loads_closed_and_centred(shared_data: Path, name: str) -> None:
-    shape = load_shape(ShapeSpec.of(name), shared_data / "stl")
-    assert_closed_and_centred(shape)
-    assert shape.source == str((shared_data / "stl" / name).resolve())
-    report = shape_report(shape)
-    assert report["closed"] is True
-    assert 0 < report["convexity"] <= 1 + 1e-9
+def test_the_shipped_shapes_carry_the_original_licence(l_shape_stl: Path) -> None:
+    licence = (l_shape_stl.parent / "LICENSE-SCARLET.txt").read_text(encoding="utf-8")
+    assert "BSD" in licence or "Redistribution" in licence
 
 
-def test_menger_stls_fill_20_27ths_to_the_n_of_their_cube(shared_data: Path) -> None:
-    for level in (2, 3):
-        shape = load_shape(ShapeSpec.of(str(shared_data / "stl" / f"Menger{level}.stl")))
-        # The files store a unit cube standing on a corner (float32 coordinates).
-        assert shape.hull_volume == pytest.approx(1.0, rel=1e-5)
-        assert shape.volume / shape.hull_volume == pytest.approx((20 / 27) ** level, rel=2e-5)
-        assert shape.feret == pytest.approx(math.sqrt(3), rel=1e-6)
-        assert shape.axes == pytest.approx((1.0, 1.0, 1.0), rel=1e-4)
+def test_every_real_stl_loads_closed_and_centred(real_stls: list[Path]) -> None:
+    for path in real_stls:
+        assert path.read_bytes()[:5] != b"solid"  # shipped as binary STL
+        shape = load_shape(ShapeSpec.of(path.name), path.parent)
+        assert_closed_and_centred(shape)
+        assert shape.source == str(path.resolve())
+        report = shape_report(shape)
+        assert report["closed"] is True
+        assert 0 < report["convexity"] <= 1 + 1e-9
 
 
-def test_particle_pair_ellipsoids_match_their_names(shared_data: Path) -> None:
-    # ParticleParticleK: L = 10, e = PAIR_RATIOS[(K-1) % 4], f = PAIR_RATIOS[(K-1) // 4].
-    for k in range(1, 17):
-        shape = load_shape(
-            ShapeSpec.of(f"particle_pairs/ParticleParticle{k}.stl"), shared_data / "stl"
-        )
-        e, f = PAIR_RATIOS[(k - 1) % 4], PAIR_RATIOS[(k - 1) // 4]
-        axes = np.array([10.0, 10.0 * e, 10.0 * e * f])
-        assert shape.axes == pytest.approx(sorted(axes, reverse=True), rel=1e-3)
-        assert shape.volume == pytest.approx(math.pi / 6 * axes.prod(), rel=2e-3)
-        assert shape.convex
+def test_menger_stl_fills_20_27ths_squared_of_its_cube(menger2_stl: Path) -> None:
+    shape = load_shape(ShapeSpec.of(str(menger2_stl)))
+    # The file stores a unit cube standing on a corner (float32 coordinates).
+    assert shape.hull_volume == pytest.approx(1.0, rel=1e-5)
+    assert shape.volume / shape.hull_volume == pytest.approx((20 / 27) ** 2, rel=2e-5)
+    assert shape.feret == pytest.approx(math.sqrt(3), rel=1e-6)
+    assert shape.axes == pytest.approx((1.0, 1.0, 1.0), rel=1e-4)
 
 
-def test_ash_ellipsoid_stls_have_the_paper_axes(shared_data: Path) -> None:
-    stl = shared_data / "stl"
-    fine = load_shape(ShapeSpec.of(str(stl / "Ellissoide_fine_ash.stl")))
-    coarse = load_shape(ShapeSpec.of(str(stl / "Ellissoide_coarse_ash.stl")))
-    assert fine.axes == pytest.approx((28.9, 24.0, 11.1), rel=2e-3)
-    assert coarse.axes == pytest.approx((158.0, 138.7, 116.4), rel=2e-3)
+def test_stl_with_round_off_gaps_is_closed_by_merging(particle_stl: Path) -> None:
+    # As trimesh loads it the scanned particle is open; merging vertices closes it.
+    raw = trimesh.load_mesh(particle_stl)
+    assert not raw.is_watertight
+    shape = load_shape(ShapeSpec.of(str(particle_stl)))
+    assert any("merged" in note for note in shape.notes)
 
 
-def test_stls_with_round_off_gaps_and_missing_triangles_are_closed_by_merging(
-    shared_data: Path,
-) -> None:
-    # As trimesh loads them these are open; merging and filling 3-edge holes closes them.
-    for name in ("sphere.stl", "ellipse.stl", "particle.stl"):
-        raw = trimesh.load_mesh(shared_data / "stl" / name)
-        assert not raw.is_watertight
-        shape = load_shape(ShapeSpec.of(name), shared_data / "stl")
-        assert any("merged" in note for note in shape.notes)
-    sphere = load_shape(ShapeSpec.of("sphere.stl"), shared_data / "stl")
+def test_missing_triangles_are_filled(tmp_path: Path) -> None:
+    # An STL sphere that lost 4 separate triangles (as the study's sphere.stl did).
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=5.0)
+    mesh.update_faces(np.setdiff1d(np.arange(len(mesh.faces)), [0, 200, 400, 600]))
+    path = tmp_path / "holed_sphere.stl"
+    mesh.export(path)
+    sphere = load_shape(ShapeSpec.of(str(path)))
     assert any("filled 4 missing triangles" in note for note in sphere.notes)
-    assert sphere.volume == pytest.approx(math.pi / 6 * 10**3, rel=1e-3)
+    full = trimesh.creation.icosphere(subdivisions=3, radius=5.0)
+    assert sphere.volume == pytest.approx(full.volume, rel=1e-6)  # float32 STL
 
 
-def test_scanned_particle_is_one_non_convex_body(shared_data: Path) -> None:
-    shape = load_shape(ShapeSpec.of("particle.stl"), shared_data / "stl")
+def test_scanned_particle_is_one_non_convex_body(particle_stl: Path) -> None:
+    shape = load_shape(ShapeSpec.of(str(particle_stl)))
     report = shape_report(shape)
     assert report["n_bodies"] == 1
     assert not report["convex"]
@@ -120,29 +96,33 @@ def test_scanned_particle_is_one_non_convex_body(shared_data: Path) -> None:
     assert report["axes"][0] <= report["feret"] + 1e-9
 
 
-def test_block_shapes_are_accepted_as_several_disjoint_bodies(shared_data: Path) -> None:
-    stl = shared_data / "stl"
-    assert load_shape(ShapeSpec.of("L_shaped.stl"), stl).n_bodies == 8
-    assert load_shape(ShapeSpec.of("pyramid.stl"), stl).n_bodies == 55
+def test_block_shapes_are_accepted_as_several_disjoint_bodies(l_shape_stl: Path) -> None:
+    assert load_shape(ShapeSpec.of(str(l_shape_stl))).n_bodies == 8
 
 
-def test_open_snowflake_is_refused_with_the_open_edge_count(shared_data: Path) -> None:
+def _open_edge_count(path: Path) -> int:
+    mesh = trimesh.load_mesh(path)
+    mesh.merge_vertices()
+    _, counts = np.unique(np.sort(mesh.edges, axis=1), axis=0, return_counts=True)
+    return int((counts == 1).sum())
+
+
+def test_open_mesh_is_refused_with_the_open_edge_count(open_stl: Path) -> None:
     with pytest.raises(ShapeError) as info:
-        load_shape(ShapeSpec.of("snowflake.stl"), shared_data / "stl")
+        load_shape(ShapeSpec.of(open_stl.name), open_stl.parent)
     message = str(info.value)
-    assert "snowflake.stl" in message
-    assert "1549 open edges" in message
+    assert open_stl.name in message
+    assert f"{_open_edge_count(open_stl)} open edges" in message
     assert "repair = true" in message
 
 
-def test_snowflake_with_repair_loads_closed(shared_data: Path) -> None:
-    shape = load_shape(ShapeSpec.of("snowflake.stl", {"repair": True}), shared_data / "stl")
+def test_open_mesh_with_repair_loads_closed(open_stl: Path) -> None:
+    shape = load_shape(ShapeSpec.of(open_stl.name, {"repair": True}), open_stl.parent)
     assert_closed_and_centred(shape)
     assert any(note.startswith("repair:") for note in shape.notes)
-    # The holes are slivers: the repaired volume is the open mesh's volume estimate.
-    raw = trimesh.load_mesh(shared_data / "stl" / "snowflake.stl")
-    assert shape.volume == pytest.approx(abs(raw.volume), rel=1e-6)
-    assert shape.axes[2] == pytest.approx(2.0, rel=1e-2)
+    # The cap is closed by a patch over the hole: more volume than the open shell.
+    raw = trimesh.load_mesh(open_stl)
+    assert abs(raw.volume) < shape.volume < 4 / 3 * math.pi
 
 
 # ---------------------------------------------------------------- built-in shapes

@@ -418,8 +418,8 @@ def test_good_options_are_accepted() -> None:
     assert backend.options["n_candidates"] == 10
 
 
-def test_real_menger_sponge_is_packed_inside(shared_data) -> None:
-    shape: Shape = load_shape(ShapeSpec.of(str(shared_data / "stl" / "Menger2.stl")))
+def test_real_menger_sponge_is_packed_inside(menger2_stl) -> None:
+    shape: Shape = load_shape(ShapeSpec.of(str(menger2_stl)))
     body = SphereBackend({"n_spheres": 60}).prepare(shape)
     assert len(body.radii) == 60
     assert 0.0 < body.volume_fraction < 1.0

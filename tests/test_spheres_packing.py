@@ -97,8 +97,8 @@ def test_surface_distance_equals_brute_force_minimum(ellipsoid: Shape) -> None:
     np.testing.assert_allclose(fast, _brute_force_distance(mesh, points), rtol=0, atol=1e-12)
 
 
-def test_surface_distance_on_a_real_mesh_with_mixed_triangle_sizes(shared_data) -> None:
-    shape = load_shape(ShapeSpec.of(str(shared_data / "stl" / "Menger2.stl")))
+def test_surface_distance_on_a_real_mesh_with_mixed_triangle_sizes(menger2_stl) -> None:
+    shape = load_shape(ShapeSpec.of(str(menger2_stl)))
     distance = SurfaceDistance(shape.mesh.vertices, shape.mesh.faces)
     assert len(distance.classes) > 1
     rng = np.random.default_rng(4)

@@ -276,19 +276,8 @@ def test_scarlet_compare_refuses_a_missing_config(tmp_path):
         run_compare_command(args)
 
 
-def test_validate_refuses_a_data_folder_without_the_shapes(tmp_path):
-    result = subprocess.run(
-        [sys.executable, "-m", "validation", "--out", str(tmp_path / "v"), "--data", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    assert result.returncode == 2
-    assert "shared data folder" in result.stderr
-
-
 # ------------------------------------------------------------------------- quick set
-def test_quick_validation_suite_passes_every_check(tmp_path, shared_data):
+def test_quick_validation_suite_passes_every_check(tmp_path):
     out = tmp_path / "validation"
     result = subprocess.run(
         [
@@ -298,8 +287,6 @@ def test_quick_validation_suite_passes_every_check(tmp_path, shared_data):
             "--quick",
             "--out",
             str(out),
-            "--data",
-            str(shared_data),
         ],
         capture_output=True,
         text=True,

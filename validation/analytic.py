@@ -284,7 +284,6 @@ def _menger_rows(ctx: Context) -> list[Row]:
     n_spheres = ctx.profile.realistic_n_spheres
     spheres = get_backend("spheres")({"n_spheres": n_spheres})
     specs = [(n, ShapeSpec.of("menger", {"level": n}), "built-in") for n in (1, 2, 3)]
-    specs += [(n, ShapeSpec.of(str(ctx.stl(f"Menger{n}.stl"))), f"Menger{n}.stl") for n in (2, 3)]
     for level, spec, origin in specs:
         shape = load_shape(spec)
         aggregate = Aggregate(Placement(spec, 1.0, np.eye(3), np.zeros(3)))

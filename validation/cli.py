@@ -36,13 +36,6 @@ def configure_validate_parser(p: argparse.ArgumentParser) -> None:
         help="worker processes for the builds (default: the number of cores)",
     )
     p.add_argument(
-        "--data",
-        type=Path,
-        default=None,
-        help="the shared data folder with stl/ and gsd/ "
-        "(default: $SCARLET_DATA_DIR or ../shared/data)",
-    )
-    p.add_argument(
         "--only",
         action="append",
         choices=list(CASES),
@@ -71,7 +64,7 @@ def run_validate_command(args: argparse.Namespace) -> int:
     from validation.suite import run_suite
 
     _check_jobs(args.jobs)
-    result = run_suite(args.out, args.quick, args.jobs, args.data, args.only, args.fresh)
+    result = run_suite(args.out, args.quick, args.jobs, args.only, args.fresh)
     for section in result.sections:
         state = "ok" if section.n_failed == 0 else f"{section.n_failed} FAILED"
         if section.n_comparisons:

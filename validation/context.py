@@ -1,18 +1,19 @@
-"""What a validation run needs: its profile (quick or full), data folders and outputs."""
+"""What a validation run needs: its profile (quick or full), the example files and outputs.
+
+Everything the suite reads ships with scarlet (the example configs, shapes and size
+tables) or is generated (built-in ellipsoids and Menger sponges), so it runs the same
+from a checkout and from an installed package.
+"""
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from scarlet.errors import ScarletError
+from scarlet.examples_files import examples_dir
 from validation.record_store import RecordStore
 from validation.runs import RunRecord, RunSpec, print_progress, run_all
-
-#: The repository checkout this package lives in (examples/ is next to validation/).
-REPOSITORY = Path(__file__).resolve().parents[1]
 
 
 @dataclass(frozen=True)
@@ -63,31 +64,6 @@ QUICK = Profile(
 )
 
 
-def shared_data_dir(explicit: str | Path | None = None) -> Path:
-    """The folder with the shared STL shapes (``stl/``) and size tables (``gsd/``).
-
-    ``explicit`` if given, else ``$SCARLET_DATA_DIR`` if set, else ``../shared/data``
-    beside the checkout.
-
-    Raises
-    ------
-    ScarletError
-        If that folder has no ``stl/particle_pairs``.
-    """
-    if explicit is not None:
-        candidate, origin = Path(explicit), "--data"
-    elif os.environ.get("SCARLET_DATA_DIR"):
-        candidate, origin = Path(os.environ["SCARLET_DATA_DIR"]), "$SCARLET_DATA_DIR"
-    else:
-        candidate, origin = REPOSITORY.parent / "shared" / "data", "the default"
-    if not (candidate / "stl" / "particle_pairs").is_dir():
-        raise ScarletError(
-            f"{candidate} ({origin}) is not the shared data folder: it needs stl/ with the "
-            "particle_pairs/ ellipsoids and gsd/; pass --data DIR or set SCARLET_DATA_DIR"
-        )
-    return candidate.resolve()
-
-
 @dataclass
 class Context:
     """State shared by the case families of one validation run.
@@ -98,8 +74,6 @@ class Context:
         Report folder (figures are written here).
     profile
         Quick or full.
-    data
-        Shared data folder (see :func:`shared_data_dir`).
     jobs
         Worker processes for the builds.
     store
@@ -111,19 +85,14 @@ class Context:
 
     out: Path
     profile: Profile
-    data: Path
     jobs: int = 1
     store: RecordStore | None = None
     built: dict[str, list[RunRecord]] = field(default_factory=dict)
 
     @property
     def examples(self) -> Path:
-        """The checkout's ``examples/`` folder (configs, size tables, shapes)."""
-        return REPOSITORY / "examples"
-
-    def stl(self, name: str) -> Path:
-        """A file of the shared ``stl/`` folder."""
-        return self.data / "stl" / name
+        """The shipped ``examples/`` folder (configs, size tables, shapes)."""
+        return examples_dir()
 
     def run(self, specs: Sequence[RunSpec], section: str) -> list[RunRecord]:
         """Run builds for ``section`` (reusing stored ones) and remember them."""

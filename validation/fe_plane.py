@@ -1,8 +1,8 @@
 """Particle–particle collisions on the flatness–elongation plane.
 
-The 16 ellipsoids of ``stl/particle_pairs`` (L = 10, elongation e = I/L and flatness
-f = S/I in {0.25, 0.5, 0.75, 1}; which file is which is found by measuring each mesh's
-principal extents) each collide with a copy of themselves: a core of maximum length
+The 16 ellipsoids of the original study's ``particle_pairs`` (L = 10, elongation e = I/L
+and flatness f = S/I in {0.25, 0.5, 0.75, 1}; generated here as built-in ellipsoids of
+those axes) each collide with a copy of themselves: a core of maximum length
 R × 10 is hit by one particle of maximum length 10, for size ratios R from 1 to 10, in a
 loose setup (Ω = 1°, N_r = N_o = 1) and a dense one (Ω = 90°, N_r = 30, N_o = 10). Each
 configuration is grown by the exact backend and by the sphere backend with one sphere per
@@ -24,7 +24,6 @@ import numpy as np
 
 from scarlet import atomic
 from scarlet.aggregate import ShapeSpec
-from scarlet.errors import ScarletError
 from scarlet.plots import plot_xy
 from scarlet.shapes import Shape, load_shape
 from validation.analytic import sphere_tolerance
@@ -46,36 +45,16 @@ SETUPS = {
 SUMMARY_CSV = "fe_plane_summary.csv"
 
 
-def identify_shapes(folder: Path) -> dict[tuple[float, float], Path]:
-    """Map (e, f) → file for the particle-pair ellipsoids, by measuring their axes.
-
-    Raises
-    ------
-    ScarletError
-        If a file's e or f is not within 0.02 of a grid value, or a grid point is
-        missing or doubled.
-    """
-    found: dict[tuple[float, float], Path] = {}
-    for path in sorted(folder.glob("ParticleParticle*.stl")):
-        big, mid, small = load_shape(ShapeSpec.of(str(path))).axes
-        e, f = mid / big, small / mid
-        snapped = tuple(min(GRID, key=lambda g, v=v: abs(g - v)) for v in (e, f))
-        if abs(snapped[0] - e) > 0.02 or abs(snapped[1] - f) > 0.02:
-            raise ScarletError(f"{path}: e = {e:.3f}, f = {f:.3f} is not on the e, f grid")
-        if snapped in found:
-            raise ScarletError(f"{path} and {found[snapped]} both have e, f = {snapped}")
-        found[snapped] = path
-    missing = [(e, f) for e in GRID for f in GRID if (e, f) not in found]
-    if missing:
-        raise ScarletError(f"{folder}: no particle-pair file for (e, f) = {missing}")
-    return found
+def particle(e: float, f: float) -> dict[str, Any]:
+    """The shape table of the particle-pair ellipsoid with elongation e and flatness f."""
+    return {"shape": "ellipsoid", "L": PARTICLE_SIZE, "e": e, "f": f}
 
 
-def document(path: Path, ratio: float, setup: str, n_spheres: int) -> dict[str, Any]:
+def document(e: float, f: float, ratio: float, setup: str, n_spheres: int) -> dict[str, Any]:
     """Config of a core of size ratio × 10 hit by one copy of size 10."""
     return {
-        "core": {"shape": str(path), "size": ratio * PARTICLE_SIZE},
-        "coating": [{"shape": str(path)}],
+        "core": {**particle(e, f), "size": ratio * PARTICLE_SIZE},
+        "coating": [particle(e, f)],
         "sizes": {"values": [PARTICLE_SIZE]},
         "placement": dict(SETUPS[setup]),
         "spheres": {"n_spheres": n_spheres},
@@ -99,21 +78,21 @@ def run(ctx: Context) -> Section:
     """Run the flatness–elongation study."""
     started = time.perf_counter()
     p = ctx.profile
-    files = identify_shapes(ctx.stl("particle_pairs"))
     cells = [(e, f) for f in p.fe_flatnesses for e in p.fe_elongations]
     seeds = list(range(1, p.fe_repetitions + 1))
     specs, keys = [], []
     for e, f in cells:
         for ratio in p.fe_ratios:
             for setup in SETUPS:
-                doc = document(files[(e, f)], ratio, setup, p.realistic_n_spheres)
+                doc = document(e, f, ratio, setup, p.realistic_n_spheres)
                 group = study_specs(doc, ".", _group(e, f, ratio, setup), settings(ctx), seeds)
                 specs += group
                 keys += [(e, f, ratio, setup)] * len(group)
     records = ctx.run(specs, TITLE)
     stats = _statistics(keys, records)
-    rows = _rows(stats, settings(ctx), load_shape(ShapeSpec.of(str(files[(1.0, 1.0)]))))
-    section = Section("fe_plane", TITLE, intro=_intro(ctx, files), rows=rows)
+    sphere = load_shape(ShapeSpec.of("ellipsoid", {"L": PARTICLE_SIZE, "e": 1.0, "f": 1.0}))
+    rows = _rows(stats, settings(ctx), sphere)
+    section = Section("fe_plane", TITLE, intro=_intro(ctx), rows=rows)
     _write_summary(ctx.out / SUMMARY_CSV, stats)
     section.tables.append(_summary_table(stats, settings(ctx)))
     section.figures += _figures(ctx, stats, settings(ctx))
@@ -414,19 +393,16 @@ def _figures(ctx: Context, stats: Stats, methods: list[Setting]) -> list[Figure]
     return figures
 
 
-def _intro(ctx: Context, files: dict[tuple[float, float], Path]) -> str:
+def _intro(ctx: Context) -> str:
     p = ctx.profile
-    mapping = ", ".join(
-        f"{path.stem} → (e={e:g}, f={f:g})" for (e, f), path in sorted(files.items())
-    )
     return (
         __doc__.split("\n\n", 1)[1].strip()
         + f"\n\nThis run: e ∈ {{{', '.join(f'{v:g}' for v in p.fe_elongations)}}}, "
         f"f ∈ {{{', '.join(f'{v:g}' for v in p.fe_flatnesses)}}}, "
         f"R ∈ {{{', '.join(f'{v:g}' for v in p.fe_ratios)}}}, {p.fe_repetitions} seeds, "
-        f"realistic N_sp = {p.realistic_n_spheres}. Files identified by their measured axes: "
-        f"{mapping}. The table lists the checks (the sphere pair) and the report summarises "
-        "the measured porosity differences; every configuration's row is in `results.csv`."
+        f"realistic N_sp = {p.realistic_n_spheres}. The table lists the checks (the sphere "
+        "pair) and the report summarises the measured porosity differences; every "
+        "configuration's row is in `results.csv`."
     )
 
 

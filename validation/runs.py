@@ -30,9 +30,10 @@ from scarlet.aggregate import Aggregate
 from scarlet.build import BuildResult, grow
 from scarlet.config import BuildConfig, apply_overrides
 from scarlet.envelope import EnvelopePoints
+from scarlet.folder_state import METRICS_NAME
 from scarlet.meshes import placed_meshes
 from scarlet.metrics import evaluate
-from scarlet.output import history_csv
+from scarlet.output import history_csv, metrics_document
 
 if TYPE_CHECKING:
     from validation.record_store import RecordStore
@@ -306,23 +307,21 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
-def _save(spec: RunSpec, config: BuildConfig, result: BuildResult, record: RunRecord) -> None:
+def _save(spec: RunSpec, result: BuildResult, record: RunRecord) -> None:
     out = Path(spec.save_dir or ".")
     out.mkdir(parents=True, exist_ok=True)
     result.aggregate.save(out / "placements.json")
     atomic.write_text(out / "history.csv", history_csv(result.history))
-    doc = {
-        **result.metrics,
-        "validation": {
-            "group": spec.group,
-            "setting": record.setting,
-            "porosity": record.porosity,
-            "overlap_volume": record.overlap_volume,
-            "overlapping_pairs": record.overlapping_pairs,
-        },
-        "config": config.to_dict(),
+    validation = {
+        "group": spec.group,
+        "setting": record.setting,
+        "porosity": record.porosity,
+        "overlap_volume": record.overlap_volume,
+        "overlapping_pairs": record.overlapping_pairs,
     }
-    atomic.write_json(out / "metrics.json", _json_safe(doc))
+    # A validation build writes no pictures and no export: its outputs are complete here.
+    doc = metrics_document(result, complete=True, extra={"validation": validation})
+    atomic.write_json(out / METRICS_NAME, _json_safe(doc))
 
 
 def run_one(spec: RunSpec) -> RunRecord:
@@ -366,7 +365,7 @@ def run_one(spec: RunSpec) -> RunRecord:
             again = grow(config)
             record.repeat_difference = placement_difference(aggregate, again.aggregate)
         if spec.save_dir is not None:
-            _save(spec, config, result, record)
+            _save(spec, result, record)
     except Exception as exc:  # a failed build becomes failed rows, not a stopped suite
         record.error = f"{type(exc).__name__}: {exc}"
     record.total_seconds = time.perf_counter() - started

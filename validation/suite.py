@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from validation.context import FULL, QUICK, Context, shared_data_dir
+from validation.context import FULL, QUICK, Context
 from validation.record_store import FOLDER_NAME, RecordStore
 from validation.report import write_report
 from validation.results import Section
@@ -48,7 +48,6 @@ def run_suite(
     out: str | Path,
     quick: bool = False,
     jobs: int | None = None,
-    data: str | Path | None = None,
     only: Sequence[str] | None = None,
     fresh: bool = False,
 ) -> SuiteResult:
@@ -62,8 +61,6 @@ def run_suite(
         The reduced set (analytic cases in full, the statistical cases trimmed).
     jobs
         Worker processes for the builds (default: the number of cores).
-    data
-        The shared data folder (default: see :func:`validation.context.shared_data_dir`).
     only
         Run only these case families (of :data:`CASES`); the envelope and invariant
         sections cover whatever was built.
@@ -76,7 +73,7 @@ def run_suite(
     folder.mkdir(parents=True, exist_ok=True)
     profile = QUICK if quick else FULL
     store = RecordStore.of_report(folder, fresh)
-    ctx = Context(folder, profile, shared_data_dir(data), jobs or os.cpu_count() or 1, store)
+    ctx = Context(folder, profile, jobs or os.cpu_count() or 1, store)
     chosen = list(CASES) if not only else [n for n in CASES if n in only]
     sections = [run_case(name, ctx) for name in chosen]
     elapsed = time.perf_counter() - started
