@@ -1,4 +1,4 @@
-"""The placement driver: grow an aggregate by central collisions (SPEC §3).
+"""The placement driver: grow an aggregate by central collisions (specification §3).
 
 For each coating particle, in arrival order:
 
@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
+from scarlet import atomic, progress
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.backend import Backend, Body, Scene
 from scarlet.config import BuildConfig
@@ -116,7 +116,11 @@ class Grower:
         )
         specs = dict.fromkeys([config.core.shape, *(a.shape for a in self.arrivals)])
         self.shapes = {spec: load_shape(spec, config.base_dir) for spec in specs}
-        self.bodies = {spec: self.backend.prepare(shape) for spec, shape in self.shapes.items()}
+        self.bodies = {}
+        with progress.task("preparing shapes", total=len(self.shapes), unit="shape") as bar:
+            for spec, shape in self.shapes.items():
+                self.bodies[spec] = self.backend.prepare(shape)
+                bar.advance()
         self.envelope = EnvelopePoints(
             config.envelope, self.backend, config.backend_options, cache_root
         )

@@ -1,4 +1,4 @@
-"""Build configuration: the TOML file of SPEC §7, validated into dataclasses.
+"""Build configuration: the TOML file of specification §7, validated into dataclasses.
 
 Every field is checked when the config is read, and a bad one raises
 :class:`~scarlet.errors.ConfigError` naming the table and field. Relative paths (shape
@@ -124,7 +124,7 @@ class SizesConfig:
 
 @dataclass(frozen=True)
 class PlacementConfig:
-    """Parameters of the placement algorithm (SPEC §3)."""
+    """Parameters of the placement algorithm (specification §3)."""
 
     backend: str = "spheres"
     cone_aperture_deg: float = 1.0

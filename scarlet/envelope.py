@@ -1,4 +1,4 @@
-"""Porosity envelopes: the convex hull that V_ext is measured in (SPEC §5).
+"""Porosity envelopes: the convex hull that V_ext is measured in (specification §5).
 
 Two envelopes exist for every aggregate, whichever backend built it:
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from scarlet import progress
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.envelope import EnvelopePoints, HullTracker
 from scarlet.shapes import Shape
@@ -281,6 +282,12 @@ def evaluate(
         The summary dict (see :func:`summary`) and one history row per coating particle.
     """
     growth = GrowthMetrics(envelope, density, length_unit)
-    growth.add(shapes[aggregate.core.shape], aggregate.core)
-    history = [growth.add(shapes[p.shape], p) for p in aggregate.particles]
+    history = []
+    what = f"evaluating ({envelope.name} envelope)"
+    with progress.task(what, total=len(aggregate), unit="particle") as bar:
+        growth.add(shapes[aggregate.core.shape], aggregate.core)
+        bar.advance()
+        for placement in aggregate.particles:
+            history.append(growth.add(shapes[placement.shape], placement))
+            bar.advance()
     return summary(aggregate, shapes, growth, history), history

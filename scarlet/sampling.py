@@ -1,4 +1,4 @@
-"""Random directions and orientations for the placement algorithm (SPEC §3)."""
+"""Random directions and orientations for the placement algorithm (specification §3)."""
 
 from __future__ import annotations
 

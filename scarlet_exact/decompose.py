@@ -20,6 +20,7 @@ import coacd
 import manifold3d
 import numpy as np
 
+from scarlet import progress
 from scarlet.cache import ArrayCache, cache_key
 from scarlet.errors import ShapeError
 from scarlet.shapes import Shape
@@ -222,6 +223,8 @@ def convex_parts(
     stored = cache.load(key)
     if stored is not None:
         return ConvexParts.from_arrays(stored)
-    parts = run_coacd(shape, threshold, max_parts, seed)
+    with progress.task(f"convex decomposition of {shape.spec.label}", total=1, unit="shape") as bar:
+        parts = run_coacd(shape, threshold, max_parts, seed)
+        bar.advance()
     cache.save(key, parts.to_arrays())
     return parts

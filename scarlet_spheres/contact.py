@@ -19,7 +19,7 @@ Analytic first contact
 
 Stepping (the paper's method, for reproduction and as the benchmark baseline)
     Step inward with growing steps n·δ·size (n = 1, 2, ...) until the clusters overlap,
-    then outward with fine steps of δ₂·size until they are free again (SPEC §3; the
+    then outward with fine steps of δ₂·size until they are free again (specification §3; the
     MATLAB code grew the outward steps too, m·δ₂·size, which coarsens the result to the
     last step taken). Its overlap test
     compares centre distances with radius sums, so a sphere lying entirely inside

@@ -38,6 +38,7 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
+from scarlet import progress
 from scarlet.cache import ArrayCache, cache_key
 from scarlet.errors import ShapeError
 
@@ -509,7 +510,10 @@ def sphere_packing(
         n_packed = int(stored["n_packed"])
     else:
         rng = np.random.default_rng(int(cache_key(*packing_key), 16))
-        centres, radii = pack_spheres(shape.mesh, n_spheres, n_candidates, radius_rule, rng)
+        what = f"packing {n_spheres} spheres into {shape.spec.label}"
+        with progress.task(what, total=1, unit="shape") as bar:
+            centres, radii = pack_spheres(shape.mesh, n_spheres, n_candidates, radius_rule, rng)
+            bar.advance()
         n_packed = len(radii)
         if outer_only:
             keep = outer_layer(centres, radii)

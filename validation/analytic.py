@@ -52,7 +52,7 @@ CONTACT_TOLERANCE = 1e-4
 #: The paper's over-estimate of the Menger sponge porosity with its sphere method.
 PAPER_MENGER = {2: 0.14, 3: 0.04}
 
-#: The values the issue and SPEC §6 quote, and half a unit of their last digit: each is
+#: The values the issue and specification §6 quote, and half a unit of their last digit: each is
 #: checked against the derivation.
 QUOTED = {
     "two equal spheres": (0.20, 5e-3),
@@ -61,7 +61,7 @@ QUOTED = {
     "chain of 5 touching spheres": (0.2857, 5e-5),
 }
 
-#: The lattice-cell porosities SPEC §6 quotes for the cubic blocks (the infinite
+#: The lattice-cell porosities specification §6 quotes for the cubic blocks (the infinite
 #: lattice's value, not the hull of the block), checked against 1 − n·(π/6)/a³.
 QUOTED_CELL = {
     "2×2×2 simple-cubic block": (0.476, 5e-4),
@@ -169,14 +169,14 @@ def _arrangement_rows(ctx: Context, arrangement: Arrangement, sphere: Shape) -> 
         (
             QUOTED,
             "quoted reference value",
-            "issue 4 / SPEC §6",
+            "issue 4 / specification §6",
             expected,
             "Steiner formula (derived below)",
         ),
         (
             QUOTED_CELL,
             "quoted lattice-cell porosity",
-            "SPEC §6",
+            "specification §6",
             arrangement.cell_porosity,
             "1 − n·(π/6)/a³ of the unit cell (not the hull of the block)",
         ),
@@ -371,12 +371,12 @@ def _derivation() -> str:
         "* Cubic block (cube of edge a = 1): V_P = 1, S_P = 6, twelve right-angled edges, "
         "M_P = 3π; V = 1 + 3 + 3π/4 + π/6 = 4 + 11π/12 and "
         "φ = 1 − (4π/3)/(4 + 11π/12) = 1 − 16π/(48 + 11π) = 0.391146. (The cell porosity "
-        "1 − π/6 = 0.476 of SPEC §6 is that of the lattice's unit cell; the envelope here is "
-        "the convex hull of the block, so the exact value is 0.391146.)",
+        "1 − π/6 = 0.476 of specification §6 is that of the lattice's unit cell; the envelope "
+        "here is the convex hull of the block, so the exact value is 0.391146.)",
         "* Face-centred cubic unit cell (8 corners and 6 face centres of a cube of edge "
         "a = √2, so that face-diagonal neighbours touch): the centres span the cube, "
         "V_P = a³ = 2√2, S_P = 6a² = 12, M_P = 3πa = 3π√2; V = 2√2 + 6 + 3π√2/4 + π/6 "
-        f"= {_fcc_hull():.6f} against 14·π/6, φ = {_fcc_porosity():.6f}. SPEC §6 quotes "
+        f"= {_fcc_hull():.6f} against 14·π/6, φ = {_fcc_porosity():.6f}. specification §6 quotes "
         "1 − π/(3√2) = 0.2595, the porosity of the lattice's unit cell (4 balls in a³); "
         "the hull of one cell holds whole balls that stick out of the cube, hence the "
         "larger value.",
@@ -473,7 +473,7 @@ def run(ctx: Context) -> Section:
             "two equal spheres: quoted reference value",
             "-",
             "-",
-            "issue 4 / SPEC §6",
+            "issue 4 / specification §6",
             ball_pair_porosity(1.0),
             *QUOTED["two equal spheres"],
             source="hull of two balls",
