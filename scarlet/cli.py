@@ -158,7 +158,9 @@ def _run_inspect(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report, indent=2, default=str))
     else:
-        print(_format_report(report))
+        from scarlet.report_text import MESH_UNITS, with_units
+
+        print(_format_report(with_units(report, MESH_UNITS)))
     return 0
 
 
@@ -188,17 +190,27 @@ def _configure_evaluate(p: argparse.ArgumentParser) -> None:
 
 def _run_evaluate(args: argparse.Namespace) -> int:
     from scarlet.evaluate import evaluate_folder
+    from scarlet.folder_state import read_metrics
+    from scarlet.report_text import length, unit_of, volume
 
     results = evaluate_folder(args.folder, args.envelope)
     if args.json:
         print(json.dumps(results, indent=2))
     else:
+        unit = unit_of(read_metrics(_folder_of(args.folder)) or {})
         for name, metrics in results.items():
             print(
                 f"{name:>8} envelope: porosity {metrics['porosity']:.4f}, "
-                f"V_ext {metrics['volume_envelope']:.6g}, D_agg {metrics['size']:.4g}"
+                f"V_ext {volume(metrics['volume_envelope'], unit)}, "
+                f"D_agg {length(metrics['size'], unit)}, "
+                f"density {metrics['density']:.4g} kg/m³"
             )
     return 0
+
+
+def _folder_of(path: Path) -> Path:
+    """The output folder of a folder or of its ``placements.json``."""
+    return path if path.is_dir() else path.parent
 
 
 # --------------------------------------------------------------------------- export
@@ -227,7 +239,10 @@ def _run_export(args: argparse.Namespace) -> int:
         options["decimate"] = args.decimate
     out = args.out or args.folder / f"export-{args.backend}"
     report = export_folder(args.folder, args.backend, options, out)
-    print(_format_report(report))
+    from scarlet.folder_state import read_metrics
+    from scarlet.report_text import unit_of, with_units
+
+    print(_format_report(with_units(report, unit_of(read_metrics(args.folder) or {}))))
     print(f"files in {out}/")
     return 0
 

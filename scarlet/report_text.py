@@ -49,3 +49,41 @@ def fractal_lines(doc: Mapping[str, Any]) -> list[str]:
         return [f"  D_f          none: {note}"] if note else []
     low, high = doc["fractal_dimension_ci95"]
     return [f"  D_f          {value:.3f} (95 % interval {low:.3f}–{high:.3f}, mass–radius fit)"]
+
+
+#: Report keys that are lengths (power 1), areas (2) or volumes (3), for :func:`with_units`.
+DIMENSIONS = {
+    "feret": 1,
+    "axes": 1,
+    "equivalent_diameter": 1,
+    "volume_equivalent_diameter": 1,
+    "radius_of_gyration": 1,
+    "radius": 1,
+    "surface_area": 2,
+    "volume": 3,
+    "hull_volume": 3,
+    "particle_volume": 3,
+    "overlap_volume": 3,
+    "union_volume": 3,
+}
+_POWERS = {1: "", 2: "²", 3: "³"}
+
+
+def with_units(report: Mapping[str, Any], unit: str) -> dict[str, Any]:
+    """A copy of a (nested) report with every length, area and volume written with its
+    unit, and the overlap volume also as a fraction of the solid volume."""
+    out: dict[str, Any] = {}
+    for key, value in report.items():
+        power = DIMENSIONS.get(key)
+        if isinstance(value, Mapping):
+            out[key] = with_units(value, unit)
+        elif power and isinstance(value, int | float) and not isinstance(value, bool):
+            out[key] = f"{value:.6g} {unit}{_POWERS[power]}"
+        elif power and isinstance(value, list | tuple):
+            out[key] = ", ".join(f"{v:.6g}" for v in value) + f" {unit}{_POWERS[power]}"
+        else:
+            out[key] = value
+        solid = report.get("particle_volume")
+        if key == "overlap_volume" and isinstance(solid, int | float) and solid > 0:
+            out["overlap_fraction"] = f"{100.0 * float(value) / solid:.3g} % of the solid volume"
+    return out

@@ -196,3 +196,19 @@ def test_examples_copies_every_shipped_file_and_its_configs_load(tmp_path):
     # Nothing is overwritten: a second copy into the same folder is a clear error.
     again = scarlet("examples", str(target))
     assert again.returncode == 2 and "not an empty folder" in again.stderr
+
+
+def test_printed_lengths_and_volumes_carry_their_units(tmp_path, l_shape_stl):
+    inspect = scarlet("inspect", str(l_shape_stl), "--set", "n_spheres=20")
+    assert inspect.returncode == 0, inspect.stderr
+    assert re.search(r"volume\s+[\d.e+-]+ mesh units³", inspect.stdout), inspect.stdout
+    assert re.search(r"feret\s+[\d.e+-]+ mesh units\n", inspect.stdout)
+    config = tmp_path / "build.toml"
+    config.write_text(SMALL.format(values=[2.0, 3.0] * 3))
+    out = tmp_path / "out"
+    build = scarlet("build", str(config), "--out", str(out), "--no-progress")
+    assert build.returncode == 0, build.stderr
+    assert re.search(r"time\s+[\d.]+ s in all: preprocessing [\d.]+ s, placement", build.stdout)
+    evaluate = scarlet("evaluate", str(out), "--envelope", "mesh")
+    assert evaluate.returncode == 0, evaluate.stderr
+    assert re.search(r"V_ext [\d.e+-]+ µm³, D_agg [\d.]+ µm, density [\d.]+ kg/m³", evaluate.stdout)
