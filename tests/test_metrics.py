@@ -138,3 +138,21 @@ def test_fractal_dimension_of_a_cored_build_says_why_it_is_missing():
     metrics = grow(BuildConfig.from_dict(doc, ".")).metrics
     assert metrics["fractal_dimension"] is None
     assert "outweighs the core" in metrics["fractal_dimension_note"]
+
+
+@pytest.mark.slow
+def test_ballistic_aggregate_of_equal_spheres_has_a_fractal_dimension_near_three():
+    # Ballistic particle–cluster aggregation (loose setup, core of the particles' size):
+    # 2,000 equal spheres span 12-fold in R_g; the literature gives D_f ≈ 2.9–3.
+    doc = {
+        "core": {"shape": "sphere", "size": 1.0, "subdivisions": 2},
+        "coating": [{"shape": "sphere", "subdivisions": 2}],
+        "sizes": {"values": [1.0] * 2000},
+        "spheres": {"n_spheres": 1},
+        "placement": {"seed": 2},
+    }
+    metrics = grow(BuildConfig.from_dict(doc, ".")).metrics
+    assert metrics["fractal_fit_span"] >= 10.0
+    assert 2.7 <= metrics["fractal_dimension"] <= 3.0, metrics["fractal_dimension_note"]
+    low, high = metrics["fractal_dimension_ci95"]
+    assert 1.0 <= low <= metrics["fractal_dimension"] <= high <= 3.0
