@@ -14,7 +14,7 @@ Backends register themselves under the entry-point group ``scarlet.backends`` (s
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
@@ -50,6 +50,30 @@ class Contact:
 
     travel: float
     partners: tuple[int, ...]
+
+
+#: The engine's candidate bound for :meth:`Scene.first_contacts`: given the first-contact
+#: travels known exactly so far (one per candidate, NaN where not known), the travel per
+#: candidate below which it cannot win.
+CandidateBound = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """First contacts of a batch of candidates (see :meth:`Scene.first_contacts`).
+
+    Attributes
+    ----------
+    travel
+        (M,) travel of each candidate until first touch; ``inf`` for a miss. For a
+        candidate that cannot win, any travel below its bound.
+    partners
+        Per candidate, the scene indices of the bodies it touches (as in
+        :class:`Contact`); ``None`` for a miss or a candidate that cannot win.
+    """
+
+    travel: np.ndarray
+    partners: tuple[tuple[int, ...] | None, ...]
 
 
 class Scene(ABC):
@@ -100,6 +124,69 @@ class Scene(ABC):
         Contact or None
             ``None`` if the body travels ``max_travel`` without touching (a miss).
         """
+
+    def first_contacts(
+        self,
+        body: Body,
+        scale: float,
+        rotations: np.ndarray,
+        starts: np.ndarray,
+        directions: np.ndarray,
+        max_travel: float,
+        tolerance: float,
+        bound: CandidateBound | None = None,
+    ) -> Contacts:
+        """First contacts of M candidates of one body (all the candidates of one cone).
+
+        Candidate i translates ``body`` (at ``scale``, rotated by ``rotations[i]``) from
+        ``starts[i]`` along ``directions[i]``, as in :meth:`first_contact`.
+
+        Parameters
+        ----------
+        body, scale, max_travel, tolerance
+            As in :meth:`first_contact`, shared by every candidate.
+        rotations, starts, directions
+            (M, 3, 3), (M, 3) and (M, 3): one row per candidate.
+        bound
+            The caller's candidate bound, or ``None``. The backend may call it at any
+            time with the travels it knows exactly so far (NaN where not known; ``inf``
+            for a miss) and report a candidate that stops before the bound returned for
+            it as one that cannot win (without refining it). Ignoring it is correct.
+
+        Returns
+        -------
+        Contacts
+            The travel and partners of every candidate.
+
+        Notes
+        -----
+        This default asks :meth:`first_contact` for each candidate in order, with the
+        bound given the travels of the earlier candidates as ``min_travel``. Backends
+        override it to evaluate the batch at once.
+        """
+        count = len(starts)
+        travel = np.full(count, np.nan)
+        result = np.full(count, np.inf)
+        partners: list[tuple[int, ...] | None] = [None] * count
+        limits = np.zeros(count)
+        changed = True
+        for i in range(count):
+            if bound is not None and changed:
+                limits = np.broadcast_to(np.asarray(bound(travel), dtype=float), (count,))
+                changed = False
+            contact = self.first_contact(
+                body, scale, rotations[i], starts[i], directions[i], max_travel, tolerance,
+                min_travel=float(limits[i]),
+            )  # fmt: skip
+            if contact is None:
+                travel[i] = np.inf
+                continue
+            result[i] = contact.travel
+            if contact.travel >= limits[i]:
+                travel[i] = contact.travel
+                partners[i] = contact.partners
+                changed = True
+        return Contacts(result, tuple(partners))
 
     @abstractmethod
     def overlapping(self, body: Body, placement: Placement, tolerance: float) -> tuple[int, ...]:

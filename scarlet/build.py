@@ -12,10 +12,11 @@ For each coating particle, in arrival order:
    ray whose straight path through the aggregate touches nothing is discarded;
 5. keep the candidate closest to the aggregate's (or the core's) centre of mass.
 
-Once a candidate is known, a later one can only win if it stops inside the ball about
-the target through the best position found, so the backend is told the travel at which
-its path enters that ball (``min_travel``): a body stopped before it is discarded, and a
-backend may say so as soon as it knows, without refining the contact. The choice is
+All candidates of a cone go to the backend in one batch (``Scene.first_contacts``).
+Once a candidate's stop is known, another can only win if it stops inside the ball about
+the target through that stop, so the backend may ask for the travel at which each path
+enters that ball (:class:`SelectionBound`): a body stopped before it is discarded, and
+the backend may say so as soon as it knows, without refining the contact. The choice is
 exactly the one without this shortcut.
 
 If every candidate of a cone misses, a new cone is drawn (up to ``max_attempts``).
@@ -40,7 +41,7 @@ import numpy as np
 
 from scarlet import atomic
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
-from scarlet.backend import Backend, Body, Scene
+from scarlet.backend import Backend, Body, Contacts, Scene
 from scarlet.config import BuildConfig
 from scarlet.envelope import EnvelopePoints
 from scarlet.errors import ScarletError
@@ -71,28 +72,71 @@ class BuildResult:
     shape_reports: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
-@dataclass
-class _Candidate:
-    distance: float
-    position: np.ndarray
-    rotation: np.ndarray
-    partners: tuple[int, ...]
-
-
-def entry_travel(start: np.ndarray, ray: np.ndarray, target: np.ndarray, radius: float) -> float:
+def entry_travel(
+    start: np.ndarray, ray: np.ndarray, target: np.ndarray, radius: float
+) -> np.ndarray | float:
     """Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
     ``radius`` about ``target``, less a safety margin against round-off.
 
     Every point of the path before it is farther than ``radius`` from the target;
-    ``inf`` when the path never comes that close.
+    ``inf`` when the path never comes that close. ``start`` and ``ray`` may be (M, 3)
+    rows (one path each): the result is then (M,).
     """
-    offset = start - target
-    along = float(offset @ ray)
-    disc = along * along - (float(offset @ offset) - radius * radius)
-    if disc < 0.0:
-        return math.inf
-    margin = 1e-6 * (math.sqrt(float(offset @ offset)) + radius)
-    return along - math.sqrt(disc) - margin
+    offset = np.asarray(start) - target
+    along = np.einsum("...i,...i->...", offset, ray)
+    square = np.einsum("...i,...i->...", offset, offset)
+    disc = along * along - (square - radius * radius)
+    margin = 1e-6 * (np.sqrt(square) + radius)
+    with np.errstate(invalid="ignore"):
+        travel = np.where(disc < 0.0, np.inf, along - np.sqrt(disc) - margin)
+    return float(travel) if travel.ndim == 0 else travel
+
+
+class SelectionBound:
+    """The engine's choice among the candidates of one cone, and its candidate bound.
+
+    The winner is the candidate that stops closest to ``target`` (the first in order on
+    a tie). Once some candidate's stop is known, another can only win if it stops inside
+    the ball about the target through that stop: its bound is the travel at which its
+    path enters that ball (:func:`entry_travel`), so that a candidate stopped before it
+    is discarded without changing the choice.
+
+    Parameters
+    ----------
+    starts, paths
+        (M, 3) start points and unit inward rays; candidate i stops at
+        ``starts[i] − travel·paths[i]``.
+    target
+        The point the selection measures distance from.
+    """
+
+    def __init__(self, starts: np.ndarray, paths: np.ndarray, target: np.ndarray) -> None:
+        self.starts, self.paths, self.target = starts, paths, np.asarray(target, dtype=float)
+
+    def distances(self, travel: np.ndarray) -> np.ndarray:
+        """Distance from the target of each candidate's stop (``nan`` where unknown)."""
+        stops = self.starts - travel[:, None] * self.paths
+        with np.errstate(invalid="ignore"):
+            return np.linalg.norm(stops - self.target, axis=1)
+
+    def __call__(self, travel: np.ndarray) -> np.ndarray:
+        """Per candidate, the travel below which it cannot win (the backend's bound)."""
+        known = np.isfinite(travel)
+        if not known.any():
+            return np.zeros(len(travel))
+        best = float(self.distances(np.where(known, travel, 0.0))[known].min())
+        limit = entry_travel(self.starts, self.paths, self.target, best)
+        return np.broadcast_to(np.asarray(limit, dtype=float), travel.shape)
+
+    def winner(self, contacts: Contacts) -> int | None:
+        """Index of the winning candidate, ``None`` if none touched."""
+        eligible = np.array([p is not None for p in contacts.partners], dtype=bool)
+        eligible &= np.isfinite(contacts.travel)
+        if not eligible.any():
+            return None
+        distance = self.distances(np.where(eligible, contacts.travel, 0.0))
+        distance[~eligible] = np.inf
+        return int(np.argmin(distance))
 
 
 class Grower:
@@ -196,34 +240,22 @@ class Grower:
             )
             reach = float(np.linalg.norm(apex)) + self.bound_radius + particle_radius
             reach *= 1.01
-            best: _Candidate | None = None
-            for ray in cap_directions(axis, p.cone_aperture_deg, p.n_rays, self.rng):
-                start = apex + reach * ray
-                for rotation in rotations(p.orientation, p.n_orientations, self.rng):
-                    entry = 0.0 if best is None else entry_travel(start, ray, target, best.distance)
-                    contact = self.scene.first_contact(
-                        body,
-                        scale,
-                        rotation,
-                        start,
-                        -ray,
-                        2.0 * reach,
-                        tolerance,
-                        min_travel=entry,
-                    )
-                    if contact is None:
-                        self.misses += 1
-                        continue
-                    if contact.travel < entry:
-                        continue  # stopped farther from the target than the best
-                    position = start - contact.travel * ray
-                    distance = float(np.linalg.norm(position - target))
-                    if best is None or distance < best.distance:
-                        best = _Candidate(distance, position, rotation, contact.partners)
+            rays = cap_directions(axis, p.cone_aperture_deg, p.n_rays, self.rng)
+            turns = np.concatenate(
+                [rotations(p.orientation, p.n_orientations, self.rng) for _ in rays]
+            )
+            paths = np.repeat(rays, p.n_orientations, axis=0)
+            starts = apex + reach * paths
+            bound = SelectionBound(starts, paths, target)
+            contacts = self.scene.first_contacts(
+                body, scale, turns, starts, -paths, 2.0 * reach, tolerance, bound
+            )
+            self.misses += int(np.isinf(contacts.travel).sum())
+            best = bound.winner(contacts)
             if best is not None:
-                placement = Placement(
-                    arrival.shape, scale, best.rotation, best.position, best.partners
-                )
+                position = starts[best] - contacts.travel[best] * paths[best]
+                partners = contacts.partners[best]
+                placement = Placement(arrival.shape, scale, turns[best], position, partners)
                 self._fix(placement)
                 return placement
         raise ScarletError(

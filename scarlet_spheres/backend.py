@@ -20,16 +20,19 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from scarlet import atomic
-from scarlet.backend import Backend, Contact, Scene
+from scarlet.backend import Backend, CandidateBound, Contact, Contacts, Scene
 from scarlet.cache import ArrayCache
 from scarlet.errors import ConfigError
+from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.contact import (
     ClusterBounds,
     MovingSpheres,
     SphereSet,
     analytic_contact,
+    dot_rows,
     group_spheres,
     stepping_contact,
+    transform_points,
 )
 from scarlet_spheres.packing import fibonacci_sphere, sphere_packing
 
@@ -136,8 +139,8 @@ def moving_spheres(
     rotation = np.asarray(rotation, dtype=float).reshape(3, 3)
     start = np.asarray(start, dtype=float).reshape(3)
     direction = np.asarray(direction, dtype=float).reshape(3)
-    centres = (scale * body.centres) @ rotation.T + start
-    unit = direction / np.linalg.norm(direction)
+    centres = transform_points(body.centres, scale, rotation, start)
+    unit = direction / np.sqrt(dot_rows(direction, direction))
     bounds = body.bounds.moved(scale, rotation, start)
     return MovingSpheres(centres, scale * body.radii, body.group_starts, unit, bounds)
 
@@ -193,6 +196,29 @@ class SphereScene(Scene):
             self.spheres, moving, max_travel, tolerance, size, self.step, self.fine_step
         )
         return None if result is None else result.contact
+
+    def first_contacts(
+        self,
+        body: SphereBody,
+        scale: float,
+        rotations: np.ndarray,
+        starts: np.ndarray,
+        directions: np.ndarray,
+        max_travel: float,
+        tolerance: float,
+        bound: CandidateBound | None = None,
+    ) -> Contacts:
+        """First contacts of a batch of candidates (see
+        :meth:`scarlet.backend.Scene.first_contacts`): in ``"analytic"`` mode all at once
+        (:func:`scarlet_spheres.batched.batched_contacts`), the same contacts as
+        :meth:`first_contact` gives one by one; in ``"stepping"`` mode one by one."""
+        if self.contact != "analytic":
+            return super().first_contacts(
+                body, scale, rotations, starts, directions, max_travel, tolerance, bound
+            )
+        return batched_contacts(
+            self.spheres, body, scale, rotations, starts, directions, max_travel, tolerance, bound
+        )
 
     def overlapping(
         self, body: SphereBody, placement: Placement, tolerance: float

@@ -58,28 +58,74 @@ def impact_times(
     Parameters
     ----------
     offset
-        (n, 3) moving centre minus fixed centre, at t = 0.
+        (n, 3) moving centre minus fixed centre, at t = 0 (or any (..., 3) shape).
     reach
-        (n,) or scalar sum of the radii (the distance at which the pair touches).
+        (n,) or scalar sum of the radii (the distance at which the pair touches);
+        broadcast against the rows.
     direction
-        Unit vector of motion of the moving spheres.
+        Unit vector of motion of the moving spheres, (3,), or one per row, (n, 3)
+        (broadcast against the rows).
 
     Returns
     -------
     numpy.ndarray
-        (n,) smallest t ≥ 0 with ``|offset + t·direction| = reach``: ``inf`` when the
-        pair never touches (it misses, or moves apart), ``0`` when it already touches or
-        overlaps at t = 0.
+        (n,) (the shape of the rows) smallest t ≥ 0 with ``|offset + t·direction| =
+        reach``: ``inf`` when the pair never touches (it misses, or moves apart), ``0``
+        when it already touches or overlaps at t = 0.
+
+    Notes
+    -----
+    Every row is computed with the same element-wise operations whatever the shape of
+    ``direction``, so one candidate's impacts are the same bits alone or in a batch.
     """
-    b = offset @ direction
-    c = np.einsum("ij,ij->i", offset, offset) - np.asarray(reach) ** 2
+    b = dot_rows(offset, direction)
+    c = dot_rows(offset, offset) - np.asarray(reach) ** 2
     disc = b * b - c
-    t = np.full(len(offset), np.inf)
     hit = (disc >= 0.0) & (b < 0.0) & (c > 0.0)
-    # c / (-b + sqrt(disc)) equals -b - sqrt(disc) without the cancellation.
-    t[hit] = c[hit] / (-b[hit] + np.sqrt(disc[hit]))
-    t[c <= 0.0] = 0.0
-    return t
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # c / (-b + sqrt(disc)) equals -b - sqrt(disc) without the cancellation.
+        t = np.where(hit, c / (-b + np.sqrt(disc)), np.inf)
+    return np.where(c <= 0.0, 0.0, t)
+
+
+def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of (..., 3) arrays (broadcast), summed in a fixed order."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def sphere_gaps(offset: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """Gaps ``|offset| − reach`` of sphere pairs (negative = penetration)."""
+    return np.sqrt(dot_rows(offset, offset)) - reach
+
+
+def transform_points(
+    points: np.ndarray, scale: float, rotation: np.ndarray, shift: np.ndarray
+) -> np.ndarray:
+    """``scale · rotation · x + shift`` for every point x.
+
+    Parameters
+    ----------
+    points
+        (K, 3) points.
+    scale
+        Scale factor.
+    rotation, shift
+        (3, 3) and (3,), or a batch of them, (M, 3, 3) and (M, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (K, 3), or (M, K, 3) for a batch; the same bits for a transform alone or in a
+        batch (element-wise operations in a fixed order).
+    """
+    scaled = scale * np.asarray(points, dtype=float)
+    rotation = np.asarray(rotation, dtype=float)[..., None, :, :]
+    return (
+        scaled[:, 0, None] * rotation[..., 0]
+        + scaled[:, 1, None] * rotation[..., 1]
+        + scaled[:, 2, None] * rotation[..., 2]
+        + np.asarray(shift, dtype=float)[..., None, :]
+    )
 
 
 def group_spheres(centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -136,21 +182,27 @@ def _bounds(
     return middle, np.maximum.reduceat(reach, heads)
 
 
-def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+def ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """Concatenation of ``arange(s, s + n)`` for every (s, n)."""
     total = int(counts.sum())
     return np.repeat(starts - (np.cumsum(counts) - counts), counts) + np.arange(total)
 
 
-def _pair_ranges(
+def pair_ranges(
     start_a: np.ndarray, count_a: np.ndarray, start_b: np.ndarray, count_b: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """All index pairs (i, j) with i in range a and j in range b, for every range pair."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All index pairs (i, j) with i in range a and j in range b, for every range pair.
+
+    Returns
+    -------
+    i, j, which
+        The pairs and the range pair each comes from.
+    """
     sizes = count_a * count_b
-    local = _ranges(np.zeros_like(sizes), sizes)
+    local = ranges(np.zeros_like(sizes), sizes)
     which = np.repeat(np.arange(len(sizes)), sizes)
     width = count_b[which]
-    return start_a[which] + local // width, start_b[which] + local % width
+    return start_a[which] + local // width, start_b[which] + local % width, which
 
 
 class MovingSpheres:
@@ -210,9 +262,9 @@ class ClusterBounds:
     def moved(self, scale: float, rotation: np.ndarray, shift: np.ndarray) -> ClusterBounds:
         """The bounds after ``x → scale · rotation · x + shift``."""
         return ClusterBounds(
-            (scale * self.group_centre) @ rotation.T + shift,
+            transform_points(self.group_centre, scale, rotation, shift),
             scale * self.group_radius,
-            scale * rotation @ self.centre + shift,
+            transform_points(self.centre[None], scale, rotation, shift)[0],
             scale * self.radius,
         )
 
@@ -259,6 +311,31 @@ class _Growing:
         return out
 
 
+@dataclass(frozen=True)
+class Hierarchy:
+    """Bounding spheres of a :class:`SphereSet`'s bodies and groups (read-only views).
+
+    Attributes
+    ----------
+    body_centre, body_radius
+        (B, 3) and (B,) bounding spheres of the bodies.
+    body_groups
+        (B, 2) first group and number of groups of each body.
+    group_centre, group_radius
+        (G, 3) and (G,) bounding spheres of the groups.
+    group_start, group_count
+        (G,) first sphere and number of spheres of each group.
+    """
+
+    body_centre: np.ndarray
+    body_radius: np.ndarray
+    body_groups: np.ndarray
+    group_centre: np.ndarray
+    group_radius: np.ndarray
+    group_start: np.ndarray
+    group_count: np.ndarray
+
+
 class SphereSet:
     """The spheres of a growing aggregate, grouped by body and by spatial group.
 
@@ -295,6 +372,18 @@ class SphereSet:
         """(N,) body index of each sphere (read-only)."""
         return self._owner.view()
 
+    def hierarchy(self) -> Hierarchy:
+        """Read-only views of the bodies' and groups' bounding spheres and extents."""
+        return Hierarchy(
+            self._body_centre.view(),
+            self._body_radius.view(),
+            self._body_groups.view(),
+            self._group_centre.view(),
+            self._group_radius.view(),
+            self._group_start.view(),
+            self._group_count.view(),
+        )
+
     def add(self, centres: np.ndarray, radii: np.ndarray, group_starts: np.ndarray) -> int:
         """Append one body's world spheres, grouped by ``group_starts``; return its index."""
         centres = np.asarray(centres, dtype=float).reshape(-1, 3)
@@ -320,17 +409,18 @@ class SphereSet:
 
     def _groups_of(self, bodies: np.ndarray) -> np.ndarray:
         span = self._body_groups.data[bodies]
-        return _ranges(span[:, 0], span[:, 1])
+        return ranges(span[:, 0], span[:, 1])
 
     def _sphere_pairs(
         self, moving: MovingSpheres, moving_groups: np.ndarray, groups: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        return _pair_ranges(
+        k, j, _ = pair_ranges(
             moving.group_start[moving_groups],
             moving.group_count[moving_groups],
             self._group_start.data[groups],
             self._group_count.data[groups],
         )
+        return k, j
 
     def impact(
         self, moving: MovingSpheres, max_travel: float, margin: float, stop_below: float = 0.0
@@ -484,11 +574,7 @@ class SphereSet:
     ) -> np.ndarray:
         """Gaps of the pairs (moving sphere ``k``, set sphere ``j``) after ``travel``."""
         position = moving.centres[k] + travel * moving.direction
-        return (
-            np.linalg.norm(position - self._centres.data[j], axis=1)
-            - moving.radii[k]
-            - self._radii.data[j]
-        )
+        return sphere_gaps(position - self._centres.data[j], moving.radii[k] + self._radii.data[j])
 
     def overlaps(self, moving: MovingSpheres, travel: float) -> bool:
         """True if ``moving`` moved by ``travel`` penetrates any sphere (gap < 0)."""

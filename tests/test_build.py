@@ -107,15 +107,16 @@ def test_discarding_losing_candidates_early_changes_no_placement(monkeypatch, ba
     original = scarlet.build.Grower.place_next
 
     def spy(grower):
-        first_contact = grower.scene.first_contact
+        first_contacts = grower.scene.first_contacts
 
-        def recording(*args, min_travel=0.0, **kwargs):
-            contact = first_contact(*args, min_travel=min_travel, **kwargs)
-            if contact is not None and contact.travel < min_travel:
-                early.append(min_travel - contact.travel)
-            return contact
+        def recording(*args, **kwargs):
+            contacts = first_contacts(*args, **kwargs)
+            # A candidate that touches but cannot win comes back without partners.
+            cut = [p is None for p in contacts.partners] & np.isfinite(contacts.travel)
+            early.extend(contacts.travel[cut])
+            return contacts
 
-        grower.scene.first_contact = recording
+        grower.scene.first_contacts = recording
         return original(grower)
 
     monkeypatch.setattr(scarlet.build.Grower, "place_next", spy)
