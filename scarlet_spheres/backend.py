@@ -29,10 +29,9 @@ from scarlet_spheres.contact import (
     MovingSpheres,
     SphereSet,
     analytic_contact,
-    dot_rows,
     group_spheres,
+    moving_spheres,
     stepping_contact,
-    transform_points,
 )
 from scarlet_spheres.packing import fibonacci_sphere, sphere_packing
 
@@ -132,19 +131,6 @@ def placed_spheres(body: SphereBody, placement: Placement) -> tuple[np.ndarray, 
     return placement.apply(body.centres), placement.scale * body.radii
 
 
-def moving_spheres(
-    body: SphereBody, scale: float, rotation: np.ndarray, start: np.ndarray, direction: np.ndarray
-) -> MovingSpheres:
-    """``body``'s spheres scaled, rotated and moved to ``start``, moving along ``direction``."""
-    rotation = np.asarray(rotation, dtype=float).reshape(3, 3)
-    start = np.asarray(start, dtype=float).reshape(3)
-    direction = np.asarray(direction, dtype=float).reshape(3)
-    centres = transform_points(body.centres, scale, rotation, start)
-    unit = direction / np.sqrt(dot_rows(direction, direction))
-    bounds = body.bounds.moved(scale, rotation, start)
-    return MovingSpheres(centres, scale * body.radii, body.group_starts, unit, bounds)
-
-
 class SphereScene(Scene):
     """Collision state of an aggregate of sphere composites.
 
@@ -211,8 +197,9 @@ class SphereScene(Scene):
         """First contacts of a batch of candidates (see
         :meth:`scarlet.backend.Scene.first_contacts`): in ``"analytic"`` mode all at once
         (:func:`scarlet_spheres.batched.batched_contacts`), the same contacts as
-        :meth:`first_contact` gives one by one; in ``"stepping"`` mode one by one."""
-        if self.contact != "analytic":
+        :meth:`first_contact` gives one by one; in ``"stepping"`` mode, and for a single
+        candidate (loose setups), one by one."""
+        if self.contact != "analytic" or len(starts) == 1:
             return super().first_contacts(
                 body, scale, rotations, starts, directions, max_travel, tolerance, bound
             )

@@ -35,8 +35,10 @@ from scarlet.backend import CandidateBound, Contacts
 from scarlet_spheres.compiled import first_impacts
 from scarlet_spheres.contact import (
     SphereSet,
+    analytic_contact,
     dot_rows,
     impact_times,
+    moving_spheres,
     pair_ranges,
     ranges,
     sphere_gaps,
@@ -138,35 +140,55 @@ def batched_contacts(
     m = len(starts)
     rotations = np.asarray(rotations, dtype=float).reshape(m, 3, 3)
     starts = np.asarray(starts, dtype=float).reshape(m, 3)
-    directions = np.asarray(directions, dtype=float).reshape(m, 3)
-    directions = directions / np.sqrt(dot_rows(directions, directions))[:, None]
-    search = _Search(spheres, body, scale, rotations, starts, directions, max_travel, tolerance)
+    given = np.asarray(directions, dtype=float).reshape(m, 3)
+    directions = given / np.sqrt(dot_rows(given, given))[:, None]
     if compiled is None:
         compiled = first_impacts is not None
     if not compiled or len(spheres) == 0:
+        search = _Search(spheres, body, scale, rotations, starts, directions, max_travel, tolerance)
         search.run(bound)
         return search.contacts()
-    if first_impacts is None:
-        raise RuntimeError("the compiled kernel needs numba (pip install numba)")
-    # The compiled kernel finds every candidate's impact; the reference search then
-    # refines only those that can still win.
-    travel = search.compiled_impacts()
+    # The compiled kernel finds every candidate's impact; the one-candidate search then
+    # refines (backs off and names the partners of) only those that can still win.
+    travel = compiled_impacts(
+        spheres, body, scale, rotations, starts, directions, max_travel, tolerance
+    )
     dropped = np.zeros(m, dtype=bool)
     if bound is not None:
         dropped = np.isfinite(travel) & (travel < bound(travel))
-    refine = np.flatnonzero(np.isfinite(travel) & ~dropped)
     partners: list[tuple[int, ...] | None] = [None] * m
-    if len(refine):
-        rest = _Search(
-            spheres, body, scale, rotations[refine], starts[refine], directions[refine],
-            max_travel, tolerance,
-        )  # fmt: skip
-        rest.run(None)
-        refined = rest.contacts()
-        travel[refine] = refined.travel
-        for slot, index in enumerate(refine):
-            partners[index] = refined.partners[slot]
+    for i in np.flatnonzero(np.isfinite(travel) & ~dropped):
+        moving = moving_spheres(body, scale, rotations[i], starts[i], given[i])
+        contact = analytic_contact(spheres, moving, max_travel, tolerance)
+        if contact is None:  # pragma: no cover - the kernel and the reference disagree
+            raise AssertionError("the compiled search found an impact the reference does not")
+        travel[i], partners[i] = contact.travel, contact.partners
     return Contacts(travel, tuple(partners))
+
+
+def compiled_impacts(
+    spheres: SphereSet,
+    body: SphereBody,
+    scale: float,
+    rotations: np.ndarray,
+    starts: np.ndarray,
+    directions: np.ndarray,
+    max_travel: float,
+    tolerance: float,
+) -> np.ndarray:
+    """Every candidate's first impact (``inf`` for a miss) by the compiled kernel
+    (arguments as for :func:`batched_contacts`, directions unit)."""
+    if first_impacts is None:
+        raise RuntimeError("the compiled kernel needs numba (pip install numba)")
+    tree, bounds = spheres.hierarchy(), body.bounds
+    return first_impacts(
+        scale * body.centres, scale * body.radii, scale * bounds.centre[None],
+        scale * bounds.radius, scale * bounds.group_centre, scale * bounds.group_radius,
+        body.group_starts[:-1], np.diff(body.group_starts), rotations, starts, directions,
+        spheres.centres, spheres.radii, tree.body_centre, tree.body_radius, tree.body_groups,
+        tree.group_centre, tree.group_radius, tree.group_start, tree.group_count,
+        max_travel, tolerance,
+    )  # fmt: skip
 
 
 class _Search:
@@ -290,19 +312,6 @@ class _Search:
         )
         np.minimum.at(self.best, candidate, t)
         self.found.append((candidate, flat, j))
-
-    def compiled_impacts(self) -> np.ndarray:
-        """Every candidate's first impact (``inf`` for a miss) by the compiled kernel."""
-        tree, spheres = self.tree, self.spheres
-        assert first_impacts is not None
-        return first_impacts(
-            self.centres.reshape(self.m, self.k, 3), self.radii, self.bound_centre,
-            self.bound_radius, self.group_offset + self.bound_centre[:, None, :],
-            self.group_radius, self.group_start, self.group_count, self.directions,
-            spheres.centres, spheres.radii, tree.body_centre, tree.body_radius,
-            tree.body_groups, tree.group_centre, tree.group_radius, tree.group_start,
-            tree.group_count, self.max_travel, self.tolerance,
-        )  # fmt: skip
 
     # ----------------------------------------------------------------- answers
     def contacts(self) -> Contacts:

@@ -44,15 +44,30 @@ def _impact(
     return np.inf
 
 
+def _place(scaled: np.ndarray, rotation: np.ndarray, shift: np.ndarray, out: np.ndarray) -> None:
+    """:func:`scarlet_spheres.contact.transform_points` of pre-scaled points, into ``out``,
+    operation for operation."""
+    for k in range(scaled.shape[0]):
+        for a in range(3):
+            out[k, a] = (
+                scaled[k, 0] * rotation[a, 0]
+                + scaled[k, 1] * rotation[a, 1]
+                + scaled[k, 2] * rotation[a, 2]
+                + shift[a]
+            )
+
+
 def _first_impacts(
-    centres: np.ndarray,
+    scaled_centres: np.ndarray,
     radii: np.ndarray,
-    bound_centre: np.ndarray,
+    scaled_bound_centre: np.ndarray,
     bound_radius: float,
-    group_centre: np.ndarray,
+    scaled_group_centre: np.ndarray,
     group_radius: np.ndarray,
     group_start: np.ndarray,
     group_count: np.ndarray,
+    rotations: np.ndarray,
+    starts: np.ndarray,
     directions: np.ndarray,
     fixed_centres: np.ndarray,
     fixed_radii: np.ndarray,
@@ -66,22 +81,29 @@ def _first_impacts(
     max_travel: float,
     margin: float,
 ) -> np.ndarray:  # pragma: no cover - compiled
-    m = centres.shape[0]
+    m = starts.shape[0]
     n_bodies = body_radius.shape[0]
     n_moving = group_radius.shape[0]
     out = np.empty(m)
     lower = np.empty(n_bodies)
+    centres = np.empty(scaled_centres.shape)
+    group_centre = np.empty(scaled_group_centre.shape)
+    bound_centre = np.empty((1, 3))
     for i in range(m):
+        _place(scaled_centres, rotations[i], starts[i], centres)
+        _place(scaled_group_centre, rotations[i], starts[i], group_centre)
+        _place(scaled_bound_centre, rotations[i], starts[i], bound_centre)
         dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
-        cx, cy, cz = bound_centre[i, 0], bound_centre[i, 1], bound_centre[i, 2]
+        cx, cy, cz = bound_centre[0, 0], bound_centre[0, 1], bound_centre[0, 2]
         for b in range(n_bodies):
             lower[b] = _impact(
                 cx - body_centre[b, 0], cy - body_centre[b, 1], cz - body_centre[b, 2],
                 bound_radius + body_radius[b] + margin, dx, dy, dz,
             )  # fmt: skip
-        order = np.argsort(lower)
         best = np.inf
-        for b in order:
+        # Bodies in order of their bound; their groups, the moving groups and the
+        # sphere pairs while a bound can still beat the best impact found.
+        for b in np.argsort(lower):
             if lower[b] > best or lower[b] > max_travel:
                 break
             first, count = body_groups[b, 0], body_groups[b, 1]
@@ -92,22 +114,20 @@ def _first_impacts(
                 gz = fixed_group_centre[g, 2]
                 if _impact(cx - gx, cy - gy, cz - gz, reach, dx, dy, dz) > best:
                     continue
+                j0, j1 = fixed_group_start[g], fixed_group_start[g] + fixed_group_count[g]
                 for h in range(n_moving):
                     t = _impact(
-                        group_centre[i, h, 0] - gx, group_centre[i, h, 1] - gy,
-                        group_centre[i, h, 2] - gz,
+                        group_centre[h, 0] - gx, group_centre[h, 1] - gy, group_centre[h, 2] - gz,
                         group_radius[h] + fixed_group_radius[g] + margin, dx, dy, dz,
                     )  # fmt: skip
                     if t > best:
                         continue
-                    k0, k1 = group_start[h], group_start[h] + group_count[h]
-                    j0, j1 = fixed_group_start[g], fixed_group_start[g] + fixed_group_count[g]
-                    for k in range(k0, k1):
+                    for k in range(group_start[h], group_start[h] + group_count[h]):
                         for j in range(j0, j1):
                             t = _impact(
-                                centres[i, k, 0] - fixed_centres[j, 0],
-                                centres[i, k, 1] - fixed_centres[j, 1],
-                                centres[i, k, 2] - fixed_centres[j, 2],
+                                centres[k, 0] - fixed_centres[j, 0],
+                                centres[k, 1] - fixed_centres[j, 1],
+                                centres[k, 2] - fixed_centres[j, 2],
                                 radii[k] + fixed_radii[j], dx, dy, dz,
                             )  # fmt: skip
                             if t < best:
@@ -118,6 +138,7 @@ def _first_impacts(
 
 if numba is not None:
     _impact = numba.njit(cache=True, inline="always")(_impact)
+    _place = numba.njit(cache=True)(_place)
     first_impacts: Any = numba.njit(cache=True)(_first_impacts)
 else:
     first_impacts = None

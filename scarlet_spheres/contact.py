@@ -30,10 +30,14 @@ Stepping (the paper's method, for reproduction and as the benchmark baseline)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from scarlet.backend import Contact
+
+if TYPE_CHECKING:
+    from scarlet_spheres.backend import SphereBody
 
 _EMPTY_INT = np.empty(0, dtype=np.int64)
 _EMPTY_FLOAT = np.empty(0)
@@ -236,6 +240,19 @@ class MovingSpheres:
         self.group_centre, self.group_radius = bounds.group_centre, bounds.group_radius
         self.bound_centre, self.bound_radius = bounds.centre, bounds.radius
         self.max_radius = float(self.radii.max())
+
+
+def moving_spheres(
+    body: SphereBody, scale: float, rotation: np.ndarray, start: np.ndarray, direction: np.ndarray
+) -> MovingSpheres:
+    """``body``'s spheres scaled, rotated and moved to ``start``, moving along ``direction``."""
+    rotation = np.asarray(rotation, dtype=float).reshape(3, 3)
+    start = np.asarray(start, dtype=float).reshape(3)
+    direction = np.asarray(direction, dtype=float).reshape(3)
+    centres = transform_points(body.centres, scale, rotation, start)
+    unit = direction / np.sqrt(dot_rows(direction, direction))
+    bounds = body.bounds.moved(scale, rotation, start)
+    return MovingSpheres(centres, scale * body.radii, body.group_starts, unit, bounds)
 
 
 @dataclass(frozen=True)

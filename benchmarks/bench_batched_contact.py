@@ -1,0 +1,265 @@
+"""Batched candidate contact benchmark (not a test): `python benchmarks/bench_batched_contact.py`.
+
+Measures, in one run, so that the ratios compare like with like on a loaded machine:
+
+1. EJ15 tight (``examples/EJ15_tight.toml``: Ω = 50°, N_r = 30, N_o = 10, 207
+   particles, pictures off), same seed, end to end after preprocessing: the sphere
+   backend (batched contact) against the exact backend (target: spheres ≥ 5× faster);
+   with ``--loop`` also the sphere backend asking for one candidate at a time (the
+   engine before batching), and whether it placed the same aggregate.
+2. Per-candidate contact cost against an aggregate of 1,000 bodies of 300 spheres, for
+   cones of 30 rays × 10 orientations aimed as the engine aims them (with the engine's
+   candidate bound): the batched query, compiled and pure numpy, against one vectorised
+   sphere–sphere impact pass over the sphere pairs that the reference search solves for
+   the same cones, timed alone (target: within 10×).
+3. Loose setups (27Sk21 and EJ15 loose, N_r = N_o = 1) with the sphere backend, batched
+   against one candidate at a time (target: no slower).
+
+Figures go to the JSON file given by ``--json`` (default ``bench_batched_contact.json``
+in the current folder) as well as to the printout. Sphere packings and convex
+decompositions are cached (``$SCARLET_CACHE_DIR``); the first run computes them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import scarlet_spheres.batched as batched
+from scarlet import atomic
+from scarlet.aggregate import Placement, ShapeSpec
+from scarlet.backend import Scene
+from scarlet.build import Grower, SelectionBound
+from scarlet.config import load_config
+from scarlet.sampling import cap_directions, rotations, uniform_direction
+from scarlet.shapes import load_shape
+from scarlet_spheres.backend import SphereBackend, SphereBody, SphereScene
+from scarlet_spheres.compiled import AVAILABLE
+from scarlet_spheres.contact import impact_times
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+TOLERANCE = 1e-6
+
+
+@contextlib.contextmanager
+def one_at_a_time() -> Iterator[None]:
+    """The sphere scene answers a batch by asking for one candidate at a time."""
+    batched_method = SphereScene.first_contacts
+    SphereScene.first_contacts = Scene.first_contacts  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        SphereScene.first_contacts = batched_method  # type: ignore[method-assign]
+
+
+@contextlib.contextmanager
+def pure_numpy() -> Iterator[None]:
+    """The batched search without the compiled kernel."""
+    kernel = batched.first_impacts
+    batched.first_impacts = None
+    try:
+        yield
+    finally:
+        batched.first_impacts = kernel
+
+
+def end_to_end(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """Placement time of one example (preprocessing done before the clock starts)."""
+    config = load_config(EXAMPLES / f"{name}.toml", {"output.pictures": False, **overrides})
+    grower = Grower(config)
+    start = time.perf_counter()
+    result = grower.run()
+    seconds = time.perf_counter() - start
+    return {
+        "seconds": seconds,
+        "particles": result.metrics["n_particles"],
+        "porosity": result.metrics["porosity"],
+        "placements": json.dumps(result.aggregate.to_json()),
+    }
+
+
+def tight_versus_exact(with_loop: bool) -> dict[str, Any]:
+    spheres = end_to_end("EJ15_tight", {"placement.backend": "spheres"})
+    exact = end_to_end("EJ15_tight", {"placement.backend": "exact"})
+    out = {
+        "spheres_s": spheres["seconds"],
+        "exact_s": exact["seconds"],
+        "exact_over_spheres": exact["seconds"] / spheres["seconds"],
+        "particles": spheres["particles"],
+        "porosity_spheres": spheres["porosity"],
+        "porosity_exact": exact["porosity"],
+    }
+    print(
+        f"EJ15 tight, seed 1: spheres {spheres['seconds']:.1f} s, exact {exact['seconds']:.1f} s"
+        f" -> spheres {out['exact_over_spheres']:.1f}x faster (target >= 5x); porosity "
+        f"{spheres['porosity']:.3f} / {exact['porosity']:.3f}"
+    )
+    if with_loop:
+        with one_at_a_time():
+            loop = end_to_end("EJ15_tight", {"placement.backend": "spheres"})
+        out["spheres_one_at_a_time_s"] = loop["seconds"]
+        out["same_placements"] = loop["placements"] == spheres["placements"]
+        print(
+            f"  spheres one candidate at a time: {loop['seconds']:.1f} s "
+            f"({loop['seconds'] / spheres['seconds']:.1f}x the batched time); same placements: "
+            f"{out['same_placements']}"
+        )
+    return out
+
+
+class Aggregate1000:
+    """A sphere core of size 100 and fine-ash particles of size 10 (300 spheres each)."""
+
+    def __init__(self, n_bodies: int, n_spheres: int) -> None:
+        backend = SphereBackend({"n_spheres": n_spheres})
+        core = backend.prepare(load_shape(ShapeSpec.of("sphere")))
+        self.body: SphereBody = backend.prepare(load_shape(ShapeSpec.of("fine_ash")))
+        self.scale = 10.0 / self.body.shape.feret
+        self.scene = backend.new_scene()
+        core_scale = 100.0 / core.shape.feret
+        self.scene.add(core, Placement(core.shape.spec, core_scale, np.eye(3), np.zeros(3)))
+        self.bound = 50.0
+        self.rng = np.random.default_rng(1)
+        while len(self.scene) < n_bodies:
+            self.place_one()
+
+    def cone(self, n_rays: int, n_orientations: int, aperture: float) -> tuple:
+        """Candidates of one cone, as the engine draws and aims them."""
+        axis = uniform_direction(self.rng)
+        rays = cap_directions(axis, aperture, n_rays, self.rng)
+        turns = np.concatenate([rotations("uniform", n_orientations, self.rng) for _ in rays])
+        paths = np.repeat(rays, n_orientations, axis=0)
+        reach = 1.01 * (self.bound + self.body.shape.radius * self.scale)
+        starts = reach * paths
+        bound = SelectionBound(starts, paths, np.zeros(3))
+        return (self.body, self.scale, turns, starts, -paths, 2.0 * reach, TOLERANCE), bound
+
+    def place_one(self) -> None:
+        args, bound = self.cone(1, 1, 1.0)
+        contacts = self.scene.first_contacts(*args, bound)
+        best = bound.winner(contacts)
+        if best is None:
+            return
+        _, scale, turns, starts, directions, _, _ = args
+        position = starts[best] + contacts.travel[best] * directions[best]
+        self.scene.add(self.body, Placement(self.body.shape.spec, scale, turns[best], position))
+        reach = float(np.linalg.norm(position)) + self.body.shape.radius * scale
+        self.bound = max(self.bound, reach)
+
+
+def per_candidate_cost(n_bodies: int, n_spheres: int, n_cones: int) -> dict[str, Any]:
+    grown = Aggregate1000(n_bodies, n_spheres)
+    scene = grown.scene
+    cones = [grown.cone(30, 10, 50.0) for _ in range(n_cones)]
+    n_candidates = sum(len(args[2]) for args, _ in cones)
+
+    def timed(query) -> float:
+        start = time.perf_counter()
+        for args, bound in cones:
+            query(args, bound)
+        return (time.perf_counter() - start) / n_candidates
+
+    def batched_query(args, bound) -> None:
+        scene.first_contacts(*args, bound)
+
+    batched_query(*cones[0])  # compile the kernel outside the clock
+    compiled = timed(batched_query) if AVAILABLE else float("nan")
+    with pure_numpy():
+        numpy_path = timed(batched_query)
+    # The sphere pairs the reference search solves for these cones, then one vectorised
+    # impact pass over them, timed alone.
+    passes = []
+    for args, _ in cones:
+        body, scale, turns, starts, directions, max_travel, tolerance = args
+        search = batched._Search(
+            scene.spheres, body, scale, turns, starts, directions, max_travel, tolerance
+        )
+        search.run(None)
+        candidate, flat, j = (np.concatenate(c) for c in zip(*search.found, strict=True))
+        passes.append((search, candidate, flat, j))
+    start = time.perf_counter()
+    n_pairs = 0
+    for search, candidate, flat, j in passes:
+        impact_times(
+            search.centres.take(flat, axis=0) - scene.spheres.centres.take(j, axis=0),
+            search.radii.take(flat % search.k) + scene.spheres.radii.take(j),
+            search.directions.take(candidate, axis=0),
+        )
+        n_pairs += len(j)
+    one_pass = (time.perf_counter() - start) / n_candidates
+    with one_at_a_time():
+        loop = timed(lambda args, bound: scene.first_contacts(*args, bound))
+    best = compiled if AVAILABLE else numpy_path
+    out = {
+        "bodies": len(scene),
+        "spheres": len(scene.spheres.radii),
+        "candidates": n_candidates,
+        "culled_pairs_per_candidate": n_pairs / n_candidates,
+        "compiled_us": 1e6 * compiled,
+        "numpy_us": 1e6 * numpy_path,
+        "one_pass_us": 1e6 * one_pass,
+        "one_at_a_time_us": 1e6 * loop,
+        "batched_over_one_pass": best / one_pass,
+    }
+    print(
+        f"per candidate, {len(scene)} bodies ({len(scene.spheres.radii)} spheres), "
+        f"{n_candidates} candidates in cones of 30 x 10:\n"
+        f"  batched {'compiled' if AVAILABLE else '(numba not installed)'} "
+        f"{1e6 * compiled:.1f} us, pure numpy {1e6 * numpy_path:.1f} us, one at a time "
+        f"{1e6 * loop:.1f} us\n"
+        f"  one vectorised impact pass over the {n_pairs / n_candidates:.0f} culled pairs per "
+        f"candidate: {1e6 * one_pass:.1f} us -> batched / pass = {best / one_pass:.1f} "
+        "(target <= 10)"
+    )
+    return out
+
+
+def loose_setups() -> dict[str, Any]:
+    out = {}
+    for name in ("27Sk21_loose", "EJ15_loose"):
+        batch = end_to_end(name, {"placement.backend": "spheres"})
+        with one_at_a_time():
+            loop = end_to_end(name, {"placement.backend": "spheres"})
+        out[name] = {
+            "batched_s": batch["seconds"],
+            "one_at_a_time_s": loop["seconds"],
+            "one_at_a_time_over_batched": loop["seconds"] / batch["seconds"],
+            "same_placements": batch["placements"] == loop["placements"],
+        }
+        print(
+            f"{name} (spheres, {batch['particles']} particles): batched {batch['seconds']:.1f} s,"
+            f" one at a time {loop['seconds']:.1f} s -> ratio "
+            f"{loop['seconds'] / batch['seconds']:.2f} (target >= 1); same placements: "
+            f"{out[name]['same_placements']}"
+        )
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", default="bench_batched_contact.json", help="figures file")
+    parser.add_argument("--bodies", type=int, default=1000, help="bodies for the cost per query")
+    parser.add_argument("--cones", type=int, default=5, help="cones timed at that size")
+    parser.add_argument(
+        "--loop", action="store_true", help="also time EJ15 tight one candidate at a time"
+    )
+    parser.add_argument("--skip-tight", action="store_true", help="leave out EJ15 tight")
+    args = parser.parse_args()
+    figures: dict[str, Any] = {"compiled_kernel": AVAILABLE}
+    figures["per_candidate"] = per_candidate_cost(args.bodies, 300, args.cones)
+    figures["loose"] = loose_setups()
+    if not args.skip_tight:
+        figures["EJ15_tight"] = tight_versus_exact(args.loop)
+    atomic.write_json(args.json, figures)
+    print(f"figures written to {args.json}")
+
+
+if __name__ == "__main__":
+    main()
