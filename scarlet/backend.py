@@ -3,8 +3,10 @@
 A backend turns each shape into a *body* (its own per-shape representation: a sphere
 packing, a set of convex parts, ...) and keeps a :class:`Scene`, the collision state
 of the growing aggregate. The driver only ever asks a scene three things: add a placed
-body, find where a body first touches the aggregate when it translates along a ray, and
-(for checks) which bodies a placement would overlap. Porosity needs the backend's
+body, find where a body first touches the aggregate when it translates along a ray (for
+all the candidates of one cone at once: :meth:`Scene.first_contacts`, which by default
+asks :meth:`Scene.first_contact` for each), and (for checks) which bodies a placement
+would overlap. Porosity needs the backend's
 envelope points; exports write the backend's files.
 
 Backends register themselves under the entry-point group ``scarlet.backends`` (see

@@ -1,28 +1,36 @@
 """Exact first contact of a whole batch of candidates (all candidates of one cone) at once.
 
 Every candidate is the same sphere composite at its own rotation, start and direction.
-The search is the one of :meth:`scarlet_spheres.contact.SphereSet.impact` — bounding
-spheres of bodies, then of groups, then the spheres themselves, each level a lower bound
-on the time of impact of everything inside it — made breadth-first over the batch:
+Two searches give the same travels, bit for bit, as the one-candidate search
+(:func:`scarlet_spheres.contact.analytic_contact`), since every sphere-pair impact is
+computed with the same element-wise operations:
 
-1. the moving body's bounding sphere against every fixed body's (one dense pass: the
-   swept capsule of each candidate culls the bodies its path never comes near);
-2. rounds with a travel threshold θ per candidate: every pending item (candidate ×
-   fixed body, candidate × fixed group, candidate × moving group × fixed group) whose
-   lower bound is at most θ is expanded to the next level, and the sphere pairs of the
-   group pairs so reached are solved in closed form (:func:`impact_times`);
-3. a candidate is done once its best impact U is at most θ (nothing pending can beat
-   it) or nothing is pending; otherwise θ becomes U, or widens if no pair has hit yet.
+Pure numpy (the reference; always available)
+    The search of :meth:`scarlet_spheres.contact.SphereSet.impact` — bounding spheres of
+    bodies, then of groups, then the spheres themselves, each level a lower bound on the
+    time of impact of everything inside it — made breadth-first over the batch:
 
-Each round is a handful of array operations over every candidate at once; the number
-of rounds is small (typically two or three), and no Python loop runs over candidates,
-spheres or pairs. The impact of each pair is computed with the same element-wise
-operations as the one-candidate search, so the travels are the same bits and the
-contacts (backed off by round-off, with the partners within the tolerance) are the same
-as :func:`scarlet_spheres.contact.analytic_contact`'s.
+    1. the moving body's bounding sphere against every fixed body's (one dense pass:
+       the swept capsule of each candidate culls the bodies its path never comes near);
+    2. rounds with a travel threshold θ per candidate: every pending item (candidate ×
+       fixed body, candidate × fixed group, candidate × moving group × fixed group)
+       whose lower bound is at most θ is expanded to the next level, and the sphere
+       pairs of the group pairs so reached are solved in closed form
+       (:func:`scarlet_spheres.contact.impact_times`) — until a candidate has a hit,
+       only its closest group pairs;
+    3. a candidate is done once its best impact U is no later than the lowest bound
+       still pending; otherwise θ becomes U, or widens if nothing has hit yet.
 
-The caller's candidate bound is consulted after every round: a candidate whose best
-impact so far already lies before its bound cannot win and is dropped unrefined.
+    Each round is a handful of array operations over every candidate at once; the
+    number of rounds is small, and no Python loop runs over candidates, spheres or
+    pairs. The caller's candidate bound is consulted after every round: a candidate
+    whose best impact so far lies before its bound cannot win and is dropped unrefined.
+    The contacts are backed off by round-off and given their partners in one pass.
+
+Compiled (:mod:`scarlet_spheres.compiled`, when numba is installed)
+    A compiled best-first search finds every candidate's impact; the candidate bound
+    then drops those that cannot win, and the few left are refined (backed off, partners
+    named) by the one-candidate search.
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ one-candidate analytic contact, and the engine's batched candidate loop."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from scipy.spatial.transform import Rotation
 import scarlet_spheres.batched
 from scarlet.backend import Scene
 from scarlet.build import SelectionBound, grow
-from scarlet.config import BuildConfig
+from scarlet.config import BuildConfig, load_config
 from scarlet_spheres.backend import SphereBody, SphereScene, moving_spheres
 from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.compiled import AVAILABLE
@@ -169,4 +170,15 @@ def test_engine_places_exactly_as_the_one_by_one_loop(monkeypatch, compiled) -> 
     batched = grow(BuildConfig.from_dict(_build_doc())).aggregate.to_json()
     monkeypatch.setattr(SphereScene, "first_contacts", Scene.first_contacts)
     looped = grow(BuildConfig.from_dict(_build_doc())).aggregate.to_json()
+    assert json.dumps(batched) == json.dumps(looped)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", ["demo", "EJ15_tight"])
+def test_examples_place_exactly_as_the_one_by_one_loop(monkeypatch, example) -> None:
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    config = load_config(examples / f"{example}.toml", {"output.pictures": False})
+    batched = grow(config).aggregate.to_json()
+    monkeypatch.setattr(SphereScene, "first_contacts", Scene.first_contacts)
+    looped = grow(config).aggregate.to_json()
     assert json.dumps(batched) == json.dumps(looped)
