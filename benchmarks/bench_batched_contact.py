@@ -15,6 +15,8 @@ Measures, in one run, so that the ratios compare like with like on a loaded mach
 3. Loose setups (27Sk21 and EJ15 loose, N_r = N_o = 1) with the sphere backend, batched
    against one candidate at a time (target: no slower).
 
+Times are CPU seconds of this process (``time.process_time``), which a machine shared
+with other jobs disturbs far less than wall time; the end-to-end figures give both.
 Figures go to the JSON file given by ``--json`` (default ``bench_batched_contact.json``
 in the current folder) as well as to the printout. Sphere packings and convex
 decompositions are cached (``$SCARLET_CACHE_DIR``); the first run computes them.
@@ -74,11 +76,12 @@ def end_to_end(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
     """Placement time of one example (preprocessing done before the clock starts)."""
     config = load_config(EXAMPLES / f"{name}.toml", {"output.pictures": False, **overrides})
     grower = Grower(config)
-    start = time.perf_counter()
+    start, wall = time.process_time(), time.perf_counter()
     result = grower.run()
-    seconds = time.perf_counter() - start
+    seconds = time.process_time() - start
     return {
         "seconds": seconds,
+        "wall_seconds": time.perf_counter() - wall,
         "particles": result.metrics["n_particles"],
         "porosity": result.metrics["porosity"],
         "placements": json.dumps(result.aggregate.to_json()),
@@ -91,13 +94,16 @@ def tight_versus_exact(with_loop: bool) -> dict[str, Any]:
     out = {
         "spheres_s": spheres["seconds"],
         "exact_s": exact["seconds"],
+        "spheres_wall_s": spheres["wall_seconds"],
+        "exact_wall_s": exact["wall_seconds"],
         "exact_over_spheres": exact["seconds"] / spheres["seconds"],
         "particles": spheres["particles"],
         "porosity_spheres": spheres["porosity"],
         "porosity_exact": exact["porosity"],
     }
     print(
-        f"EJ15 tight, seed 1: spheres {spheres['seconds']:.1f} s, exact {exact['seconds']:.1f} s"
+        f"EJ15 tight, seed 1 (CPU): spheres {spheres['seconds']:.1f} s, exact "
+        f"{exact['seconds']:.1f} s"
         f" -> spheres {out['exact_over_spheres']:.1f}x faster (target >= 5x); porosity "
         f"{spheres['porosity']:.3f} / {exact['porosity']:.3f}"
     )
@@ -161,10 +167,10 @@ def per_candidate_cost(n_bodies: int, n_spheres: int, n_cones: int) -> dict[str,
     n_candidates = sum(len(args[2]) for args, _ in cones)
 
     def timed(query) -> float:
-        start = time.perf_counter()
+        start = time.process_time()
         for args, bound in cones:
             query(args, bound)
-        return (time.perf_counter() - start) / n_candidates
+        return (time.process_time() - start) / n_candidates
 
     def batched_query(args, bound) -> None:
         scene.first_contacts(*args, bound)
@@ -184,7 +190,7 @@ def per_candidate_cost(n_bodies: int, n_spheres: int, n_cones: int) -> dict[str,
         search.run(None)
         candidate, flat, j = (np.concatenate(c) for c in zip(*search.found, strict=True))
         passes.append((search, candidate, flat, j))
-    start = time.perf_counter()
+    start = time.process_time()
     n_pairs = 0
     for search, candidate, flat, j in passes:
         impact_times(
@@ -193,7 +199,7 @@ def per_candidate_cost(n_bodies: int, n_spheres: int, n_cones: int) -> dict[str,
             search.directions.take(candidate, axis=0),
         )
         n_pairs += len(j)
-    one_pass = (time.perf_counter() - start) / n_candidates
+    one_pass = (time.process_time() - start) / n_candidates
     with one_at_a_time():
         loop = timed(lambda args, bound: scene.first_contacts(*args, bound))
     best = compiled if AVAILABLE else numpy_path
@@ -234,7 +240,8 @@ def loose_setups() -> dict[str, Any]:
             "same_placements": batch["placements"] == loop["placements"],
         }
         print(
-            f"{name} (spheres, {batch['particles']} particles): batched {batch['seconds']:.1f} s,"
+            f"{name} (spheres, {batch['particles']} particles, CPU): batched "
+            f"{batch['seconds']:.1f} s,"
             f" one at a time {loop['seconds']:.1f} s -> ratio "
             f"{loop['seconds'] / batch['seconds']:.2f} (target >= 1); same placements: "
             f"{out[name]['same_placements']}"
