@@ -86,6 +86,7 @@ def _first_impacts(
     n_moving = group_radius.shape[0]
     out = np.empty(m)
     lower = np.empty(n_bodies)
+    near = np.empty(n_bodies, dtype=np.int64)
     centres = np.empty(scaled_centres.shape)
     group_centre = np.empty(scaled_group_centre.shape)
     bound_centre = np.empty((1, 3))
@@ -95,17 +96,23 @@ def _first_impacts(
         _place(scaled_bound_centre, rotations[i], starts[i], bound_centre)
         dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
         cx, cy, cz = bound_centre[0, 0], bound_centre[0, 1], bound_centre[0, 2]
+        n_near = 0
         for b in range(n_bodies):
-            lower[b] = _impact(
+            t = _impact(
                 cx - body_centre[b, 0], cy - body_centre[b, 1], cz - body_centre[b, 2],
                 bound_radius + body_radius[b] + margin, dx, dy, dz,
             )  # fmt: skip
+            if t <= max_travel:  # the swept capsule reaches this body
+                lower[n_near] = t
+                near[n_near] = b
+                n_near += 1
         best = np.inf
         # Bodies in order of their bound; their groups, the moving groups and the
         # sphere pairs while a bound can still beat the best impact found.
-        for b in np.argsort(lower):
-            if lower[b] > best or lower[b] > max_travel:
+        for slot in np.argsort(lower[:n_near]):
+            if lower[slot] > best:
                 break
+            b = near[slot]
             first, count = body_groups[b, 0], body_groups[b, 1]
             for g in range(first, first + count):
                 reach = bound_radius + fixed_group_radius[g] + margin
