@@ -48,21 +48,21 @@ def timed_growth(
 
     The per-particle figure is the mean over the ``window`` particles ending at each
     checkpoint (contact search, selection and the incremental metrics); the contact
-    figure is the time spent in the backend's ``first_contact`` alone.
+    figure is the time spent in the backend's ``first_contacts`` alone, per candidate.
     """
     from scarlet.config import BuildConfig
 
     grower = Grower(BuildConfig.from_dict(doc))
-    scene_query = grower.scene.first_contact
+    scene_query = grower.scene.first_contacts
     contact_times: list[float] = []
 
     def timed_query(*args, **kwargs):
         start = time.perf_counter()
         answer = scene_query(*args, **kwargs)
-        contact_times.append(time.perf_counter() - start)
+        contact_times.append((time.perf_counter() - start) / len(answer.travel))
         return answer
 
-    grower.scene.first_contact = timed_query  # type: ignore[method-assign]
+    grower.scene.first_contacts = timed_query  # type: ignore[method-assign]
     times = []
     for _ in range(len(grower.arrivals)):
         start = time.perf_counter()
