@@ -76,12 +76,22 @@ def end_to_end(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
     """Placement time of one example (preprocessing done before the clock starts)."""
     config = load_config(EXAMPLES / f"{name}.toml", {"output.pictures": False, **overrides})
     grower = Grower(config)
+    query, searching = grower.scene.first_contacts, [0.0]
+
+    def timed_query(*args, **kwargs):
+        begin = time.process_time()
+        answer = query(*args, **kwargs)
+        searching[0] += time.process_time() - begin
+        return answer
+
+    grower.scene.first_contacts = timed_query  # type: ignore[method-assign]
     start, wall = time.process_time(), time.perf_counter()
     result = grower.run()
     seconds = time.process_time() - start
     return {
         "seconds": seconds,
         "wall_seconds": time.perf_counter() - wall,
+        "contact_seconds": searching[0],
         "particles": result.metrics["n_particles"],
         "porosity": result.metrics["porosity"],
         "placements": json.dumps(result.aggregate.to_json()),
@@ -97,6 +107,9 @@ def tight_versus_exact(with_loop: bool) -> dict[str, Any]:
         "spheres_wall_s": spheres["wall_seconds"],
         "exact_wall_s": exact["wall_seconds"],
         "exact_over_spheres": exact["seconds"] / spheres["seconds"],
+        "spheres_contact_s": spheres["contact_seconds"],
+        "exact_contact_s": exact["contact_seconds"],
+        "contact_exact_over_spheres": exact["contact_seconds"] / spheres["contact_seconds"],
         "particles": spheres["particles"],
         "porosity_spheres": spheres["porosity"],
         "porosity_exact": exact["porosity"],
@@ -105,7 +118,9 @@ def tight_versus_exact(with_loop: bool) -> dict[str, Any]:
         f"EJ15 tight, seed 1 (CPU): spheres {spheres['seconds']:.1f} s, exact "
         f"{exact['seconds']:.1f} s"
         f" -> spheres {out['exact_over_spheres']:.1f}x faster (target >= 5x); porosity "
-        f"{spheres['porosity']:.3f} / {exact['porosity']:.3f}"
+        f"{spheres['porosity']:.3f} / {exact['porosity']:.3f}\n"
+        f"  of which contact search (first_contacts): spheres {spheres['contact_seconds']:.1f} s,"
+        f" exact {exact['contact_seconds']:.1f} s -> {out['contact_exact_over_spheres']:.1f}x"
     )
     if with_loop:
         with one_at_a_time():
@@ -258,10 +273,12 @@ def main() -> None:
         "--loop", action="store_true", help="also time EJ15 tight one candidate at a time"
     )
     parser.add_argument("--skip-tight", action="store_true", help="leave out EJ15 tight")
+    parser.add_argument("--tight-only", action="store_true", help="only EJ15 tight")
     args = parser.parse_args()
     figures: dict[str, Any] = {"compiled_kernel": AVAILABLE}
-    figures["per_candidate"] = per_candidate_cost(args.bodies, 300, args.cones)
-    figures["loose"] = loose_setups()
+    if not args.tight_only:
+        figures["per_candidate"] = per_candidate_cost(args.bodies, 300, args.cones)
+        figures["loose"] = loose_setups()
     if not args.skip_tight:
         figures["EJ15_tight"] = tight_versus_exact(args.loop)
     atomic.write_json(args.json, figures)
