@@ -47,6 +47,7 @@ from scarlet.errors import ScarletError
 from scarlet.metrics import GrowthMetrics, summary
 from scarlet.registry import get_backend
 from scarlet.sampling import cap_directions, rotations, uniform_direction
+from scarlet.shape_options import prepare_bodies
 from scarlet.shapes import Shape, load_shape
 from scarlet.sizes import Arrival, plan_arrivals
 
@@ -116,12 +117,19 @@ class Grower:
         )
         specs = dict.fromkeys([config.core.shape, *(a.shape for a in self.arrivals)])
         self.shapes = {spec: load_shape(spec, config.base_dir) for spec in specs}
-        self.bodies = {spec: self.backend.prepare(shape) for spec, shape in self.shapes.items()}
+        per_shape = config.shape_options()
+        self.bodies = prepare_bodies(self.backend, self.shapes, per_shape, cache_root)
         self.envelope = EnvelopePoints(
             config.envelope, self.backend, config.backend_options, cache_root
         )
         if config.envelope == name:
             self.envelope.use_bodies(self.bodies)
+        elif config.envelope != "mesh" and any(config.envelope in o for o in per_shape.values()):
+            # Another backend's envelope, with this config's per-shape options for it.
+            other = get_backend(config.envelope)(
+                config.backend_options.get(config.envelope, {}), cache_root
+            )
+            self.envelope.use_bodies(prepare_bodies(other, self.shapes, per_shape, cache_root))
         self.rng = np.random.default_rng([seed, 1])
         core_shape = self.shapes[config.core.shape]
         core = Placement(
@@ -308,6 +316,7 @@ class Grower:
         metrics = summary(self.aggregate, self.shapes, self.growth, self.history)
         metrics.update(
             backend=self.backend.name,
+            preset=self.config.preset,
             seed=self.config.placement.seed,
             apex=self.apex_mode,
             rays_missed=self.misses,

@@ -56,6 +56,7 @@ def _configure_build(p: argparse.ArgumentParser) -> None:
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="override any config field, e.g. --set spheres.n_spheres=100 (repeatable)",
     )  # fmt: skip
+    p.add_argument("--preset", help="defaults of a preset, e.g. scarlet-1.0 (the original study)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted build")
     p.add_argument("--overwrite", action="store_true", help="start over in a used --out folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -107,7 +108,7 @@ def _run_build(args: argparse.Namespace) -> int:
 
     if args.demo == bool(args.config):
         raise ScarletError("give a config file, or --demo for the built-in demo (not both)")
-    config = load_config(None if args.demo else args.config, _build_overrides(args))
+    config = load_config(None if args.demo else args.config, _build_overrides(args), args.preset)
     out = args.out or Path("scarlet-out")
     progress, close = _progress_bar(not args.no_progress)
     try:
@@ -301,6 +302,14 @@ COMMANDS: dict[str, tuple[str, Command]] = {
         (_configure_export, _run_export),
     ),
     "backends": ("list installed collision backends", (_configure_backends, _run_backends)),
+    "config": (
+        "the resolved config and where each value came from",
+        _delegate("scarlet.config_report", "configure_config_parser", "run_config_command"),
+    ),
+    "fit": (
+        "search settings whose aggregates agree with an observed aggregate",
+        _delegate("scarlet.fit", "configure_fit_parser", "run_fit_command"),
+    ),
     "sweep": (
         "ensembles and parameter sweeps, on all cores or a Dask cluster",
         _delegate("scarlet.sweep", "configure_sweep_parser", "run_sweep_command"),

@@ -97,6 +97,8 @@ class CoreConfig:
     shape: ShapeSpec
     size: float
     kind: str = "max_length"
+    #: Per-shape backend options (:mod:`scarlet.shape_options`).
+    options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, hash=False)
 
 
 @dataclass(frozen=True)
@@ -106,6 +108,8 @@ class CoatingConfig:
     shape: ShapeSpec
     size_range: tuple[float, float] | None = None
     weight: float = 1.0
+    #: Per-shape backend options (:mod:`scarlet.shape_options`).
+    options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, hash=False)
 
 
 @dataclass(frozen=True)
@@ -171,6 +175,8 @@ class BuildConfig:
     output: OutputConfig = field(default_factory=OutputConfig)
     backend_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     base_dir: Path = Path(".")
+    #: The preset the defaults came from (:mod:`scarlet.preset`), or None.
+    preset: str | None = None
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], base_dir: str | Path = ".") -> BuildConfig:
@@ -188,20 +194,25 @@ class BuildConfig:
         ConfigError
             Naming the first bad table or field.
         """
+        from scarlet.preset import apply_preset
         from scarlet.registry import available_backends, get_backend
+        from scarlet.shape_options import take_shape_options
 
         base = Path(base_dir).resolve()
-        doc = dict(doc)
+        preset = doc.get("preset")
+        doc = apply_preset(doc)
+        installed = available_backends()
 
         core_table = _section(doc, "core")
         if not core_table:
             raise ConfigError("[core] is missing: give the core's shape and size")
+        core_options = take_shape_options(core_table, "core", doc, installed)
         core_spec = _shape_spec(core_table, "core", base)
         size = _take(core_table, "core", "size", None, float)
         if size is None or not size > 0:
             raise ConfigError(f"[core] size = {size!r}: give a positive core size")
         core_kind = _choice(core_table, "core", "kind", "max_length", SIZE_KINDS)
-        core = CoreConfig(core_spec, size, core_kind)
+        core = CoreConfig(core_spec, size, core_kind, core_options)
 
         coating_tables = doc.get("coating", [])
         if isinstance(coating_tables, Mapping):
@@ -214,6 +225,7 @@ class BuildConfig:
             if not isinstance(raw, Mapping):
                 raise ConfigError(f"[[coating]] entry {i + 1} must be a table")
             table = dict(raw)
+            shape_options = take_shape_options(table, section, doc, installed)
             spec = _shape_spec(table, section, base)
             size_range = table.get("size_range")
             if size_range is not None:
@@ -230,7 +242,7 @@ class BuildConfig:
             weight = table.get("weight", 1.0)
             if not isinstance(weight, int | float) or isinstance(weight, bool) or not weight > 0:
                 raise ConfigError(f"[{section}] weight = {weight!r}: must be a positive number")
-            coating.append(CoatingConfig(spec, size_range, float(weight)))
+            coating.append(CoatingConfig(spec, size_range, float(weight), shape_options))
 
         sizes = _sizes_config(_section(doc, "sizes"), base)
         if (sizes.values or sizes.file) and not coating:
@@ -240,9 +252,8 @@ class BuildConfig:
         material = _material_config(_section(doc, "material"))
         output = _output_config(_section(doc, "output"))
 
-        installed = available_backends()
         backend_cls = get_backend(placement.backend)
-        known_tables = {"core", "coating", "sizes", "placement", "material", "output"}
+        known_tables = {"core", "coating", "sizes", "placement", "material", "output", "preset"}
         options: dict[str, dict[str, Any]] = {}
         for name in doc:
             if name in known_tables:
@@ -260,7 +271,10 @@ class BuildConfig:
                 f"[placement] envelope = {placement.envelope!r}: must be 'auto', 'mesh' "
                 f"or a backend name ({', '.join(installed)})"
             )
-        return cls(core, tuple(coating), sizes, placement, material, output, options, base)
+        config = cls(core, tuple(coating), sizes, placement, material, output, options, base,
+                     preset)  # fmt: skip
+        config.shape_options()  # one shape, one set of per-shape options
+        return config
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved config as a plain document (all defaults filled in)."""
@@ -273,12 +287,14 @@ class BuildConfig:
                 **shape_table(self.core.shape),
                 "size": self.core.size,
                 "kind": self.core.kind,
+                **{name: dict(opts) for name, opts in self.core.options.items()},
             },
             "coating": [
                 {
                     **shape_table(c.shape),
                     **({"size_range": list(c.size_range)} if c.size_range else {}),
                     "weight": c.weight,
+                    **{name: dict(opts) for name, opts in c.options.items()},
                 }
                 for c in self.coating
             ],
@@ -292,7 +308,17 @@ class BuildConfig:
             doc["placement"]["direction"] = list(self.placement.direction)
         for name, opts in self.backend_options.items():
             doc[name] = dict(opts)
+        if self.preset is not None:
+            doc["preset"] = self.preset
         return doc
+
+    def shape_options(self) -> dict[ShapeSpec, dict[str, dict[str, Any]]]:
+        """Per-shape backend options of every shape (see :mod:`scarlet.shape_options`)."""
+        from scarlet.shape_options import collect
+
+        tables = [("core", self.core.shape, self.core.options)]
+        tables += [(f"coating {i + 1}", c.shape, c.options) for i, c in enumerate(self.coating)]
+        return collect(tables)
 
     @property
     def backend_name(self) -> str:
@@ -454,7 +480,9 @@ def apply_overrides(doc: Mapping[str, Any], overrides: Mapping[str, Any]) -> dic
 
 
 def load_config(
-    path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+    path: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    preset: str | None = None,
 ) -> BuildConfig:
     """Read and validate a build config file, applying dotted-key overrides.
 
@@ -464,12 +492,17 @@ def load_config(
         TOML file; ``None`` gives the built-in demo config.
     overrides
         Dotted keys to set before validation (command-line flags, sweep grids).
+    preset
+        A preset (``--preset``) replacing the file's top-level ``preset`` key.
     """
     if path is None:
         doc, base = demo_document(), Path.cwd()
     else:
         doc, base = read_document(path), Path(path).resolve().parent
-    return BuildConfig.from_dict(apply_overrides(doc, overrides or {}), base)
+    doc = apply_overrides(doc, overrides or {})
+    if preset is not None:
+        doc["preset"] = preset
+    return BuildConfig.from_dict(doc, base)
 
 
 def demo_document() -> dict[str, Any]:

@@ -222,6 +222,10 @@ class SphereBackend(Backend):
     ``radius_rule`` ("surface" | "vertex", "surface")
         Sphere radius = distance to the mesh surface, or to the nearest mesh vertex (the
         paper's rule: spheres can poke through large faces).
+    ``first_sphere`` ("centre" | "random", "centre")
+        Where the packing starts: the largest sphere at the centre of mass, or a sphere
+        at a random interior point (the original's coarse-ash filling; see
+        :func:`scarlet_spheres.packing.pack_spheres`).
     ``contact`` ("analytic" | "stepping", "analytic")
         Exact time of impact, or the paper's stepping search.
     ``step`` (float, 0.05)
@@ -241,6 +245,7 @@ class SphereBackend(Backend):
         "n_candidates": 10,
         "outer_only": False,
         "radius_rule": "surface",
+        "first_sphere": "centre",
         "contact": "analytic",
         "step": 0.05,
         "fine_step": 0.0005,
@@ -248,6 +253,7 @@ class SphereBackend(Backend):
     }
     choices: ClassVar[Mapping[str, tuple[str, ...]]] = {
         "radius_rule": ("surface", "vertex"),
+        "first_sphere": ("centre", "random"),
         "contact": ("analytic", "stepping"),
     }
 
@@ -285,6 +291,7 @@ class SphereBackend(Backend):
             radius_rule=self.options["radius_rule"],
             outer_only=self.options["outer_only"],
             cache=self._cache,
+            first_sphere=self.options["first_sphere"],
         )
         order, group_starts = group_spheres(packing.centres, packing.radii)
         return SphereBody(

@@ -4,9 +4,13 @@ The method is the random sequential search of SCARLET-1.0 (Rossi & Bonadonna 202
 each new sphere is the largest of ``n_candidates`` uniformly random points inside the mesh
 that are not inside an already placed sphere, with the radius equal to the distance from
 the point to the nearest obstacle — the mesh surface or the surface of a placed sphere.
-As in the paper's runs (``barycenterMode = 1``, which used the mean of the vertices), the
-first sphere sits at the centre of mass when that point is inside the mesh, so a sphere
-or an ellipsoid starts from its inscribed sphere.
+By default (``first_sphere = "centre"``, the original's ``barycenterMode = 1``, which
+used the mean of the vertices) the first sphere sits at the centre of mass when that point
+is inside the mesh, so a sphere or an ellipsoid starts from its inscribed sphere. With
+``first_sphere = "random"`` (``barycenterMode = 0``) the first sphere is centred on the
+first random interior point drawn, as in the coarse-ash filling of the original study
+(its stored 30-sphere filling starts 43 µm from the centre and covers 0.44 of the volume;
+with the centre sphere the same count covers 0.65).
 
 Two radius rules are offered:
 
@@ -250,6 +254,7 @@ def pack_spheres(
     n_candidates: int,
     radius_rule: str,
     rng: np.random.Generator,
+    first_sphere: str = "centre",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fill ``mesh`` with ``n_spheres`` non-overlapping spheres.
 
@@ -267,6 +272,10 @@ def pack_spheres(
         the nearest vertex, the paper's rule).
     rng
         Random generator (seed it for reproducible packings).
+    first_sphere
+        ``"centre"``: the first sphere is the largest one centred on the centre of mass
+        (when that point is inside); ``"random"``: it is centred on the first random
+        interior point drawn (the original's ``barycenterMode = 0``).
 
     Returns
     -------
@@ -289,6 +298,8 @@ def pack_spheres(
             return vertex_tree.query(p)[0]
     else:
         raise ValueError(f"unknown radius rule {radius_rule!r}")
+    if first_sphere not in ("centre", "random"):
+        raise ValueError(f"unknown first-sphere rule {first_sphere!r}")
 
     centres = np.empty((n_spheres, 3))
     radii = np.empty(n_spheres)
@@ -335,14 +346,16 @@ def pack_spheres(
         trimesh.ray.ray_util.contains_points(mesh.ray, origin, check_direction=d)[0]
         for d in _INSIDE_DIRECTIONS
     )
-    if origin_inside:
+    if first_sphere == "centre" and origin_inside:
         radius = float(wall(origin)[0])
         if radius > floor:
             place(origin[0], radius)
 
     while placed < n_spheres:
-        free = cursor + np.flatnonzero(clearance[cursor:] > floor)[:n_candidates]
-        if len(free) < n_candidates:
+        # The original filling takes its first sphere at the first interior point drawn.
+        wanted = 1 if first_sphere == "random" and not placed else n_candidates
+        free = cursor + np.flatnonzero(clearance[cursor:] > floor)[:wanted]
+        if len(free) < wanted:
             if not refill():
                 break
             continue
@@ -483,6 +496,7 @@ def sphere_packing(
     radius_rule: str,
     outer_only: bool,
     cache: ArrayCache,
+    first_sphere: str = "centre",
 ) -> SpherePacking:
     """The sphere composite of ``shape``, from the cache or packed now (and cached).
 
@@ -494,14 +508,16 @@ def sphere_packing(
     ----------
     shape
         The shape to fill.
-    n_spheres, n_candidates, radius_rule
+    n_spheres, n_candidates, radius_rule, first_sphere
         See :func:`pack_spheres`.
     outer_only
         Keep only the outer layer (:func:`outer_layer`).
     cache
         On-disk cache of packings.
     """
-    packing_key = (PACKING_VERSION, shape.digest, n_spheres, n_candidates, radius_rule)
+    packing_key: tuple = (PACKING_VERSION, shape.digest, n_spheres, n_candidates, radius_rule)
+    if first_sphere != "centre":  # the default's keys (and so its seeds) stay as they were
+        packing_key += (first_sphere,)
     key = cache_key(*packing_key, outer_only)
     stored = cache.load(key)
     if stored is not None and {"centres", "radii", "n_packed"} <= stored.keys():
@@ -509,7 +525,9 @@ def sphere_packing(
         n_packed = int(stored["n_packed"])
     else:
         rng = np.random.default_rng(int(cache_key(*packing_key), 16))
-        centres, radii = pack_spheres(shape.mesh, n_spheres, n_candidates, radius_rule, rng)
+        centres, radii = pack_spheres(
+            shape.mesh, n_spheres, n_candidates, radius_rule, rng, first_sphere
+        )
         n_packed = len(radii)
         if outer_only:
             keep = outer_layer(centres, radii)
