@@ -1,7 +1,8 @@
 """Real aggregates: 27Sk21 (Sakurajima) and EJ15 (Eyjafjallajökull).
 
 The example configs (``examples/*_loose.toml`` and ``*_tight.toml``: the measured coating
-size tables, loose Ω = 1°, N_r = N_o = 1 and tight Ω = 50°, N_r = 30, N_o = 10) are grown
+size tables, loose Ω = 1°, N_r = N_o = 1 and tight Ω = 50°, N_r = 30, N_o = 10), without
+their ``scarlet-1.0`` preset (our defaults, 300 spheres per shape), are grown
 in random and in sequential (largest first) order, with the paper's ash ellipsoids and
 with spheres of the same equivalent diameters, by both backends for the same seeds. Each
 configuration is a study of ``validation.compare`` — the code path of
@@ -32,6 +33,9 @@ POROSITY_TOLERANCE = None
 def configuration(ctx: Context, name: str, setup: str, order: str, shapes: str) -> dict[str, Any]:
     """The config document of one real-aggregate configuration."""
     doc = copy.deepcopy(read_document(ctx.examples / f"{name}_{setup}.toml"))
+    # Our defaults, not the study's preset (the ``paper`` family runs that): N_sp = 300.
+    doc.pop("preset", None)
+    doc["spheres"] = {"n_spheres": 300}
     doc["sizes"]["order"] = order
     if shapes == "spheres":
         doc["core"] = {k: v for k, v in doc["core"].items() if k in ("size", "kind")}

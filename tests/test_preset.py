@@ -1,0 +1,106 @@
+"""The scarlet-1.0 preset, per-shape backend options and ``scarlet config``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scarlet.build import Grower
+from scarlet.config import BuildConfig
+from scarlet.config_report import resolved_sources
+from scarlet.errors import ConfigError
+from scarlet.preset import PRESETS
+from scarlet_spheres.packing import pack_spheres
+
+
+def ash_doc(**extra):
+    doc = {
+        "core": {"shape": "coarse_ash", "size": 270.0},
+        "coating": [{"shape": "fine_ash"}],
+        "sizes": {"values": [30.0]},
+    }
+    doc.update(extra)
+    return doc
+
+
+def test_preset_sets_the_study_defaults_and_explicit_fields_win():
+    config = BuildConfig.from_dict(
+        ash_doc(preset="scarlet-1.0", placement={"select": "aggregate_cm"})
+    )
+    assert config.preset == "scarlet-1.0"
+    assert config.placement.envelope == "spheres"
+    assert config.placement.orientation == "paper"
+    assert config.placement.select == "aggregate_cm"  # written in the file: it wins
+    assert config.sizes.kind == "equivalent_diameter"
+    assert config.backend_options["spheres"]["radius_rule"] == "vertex"
+    assert config.backend_options["spheres"]["step"] == PRESETS["scarlet-1.0"]["spheres.step"]
+    assert config.core.options == {"spheres": {"n_spheres": 30, "first_sphere": "random"}}
+    assert config.coating[0].options["spheres"]["n_spheres"] == 15
+    assert config.to_dict()["preset"] == "scarlet-1.0"
+    # A top-level sphere count is explicit too: the preset's per-shape counts give way.
+    config = BuildConfig.from_dict(ash_doc(preset="scarlet-1.0", spheres={"n_spheres": 100}))
+    assert config.core.options == {"spheres": {"first_sphere": "random"}}
+    plain = BuildConfig.from_dict(ash_doc())
+    assert plain.placement.envelope == "mesh" and plain.core.options == {}
+
+
+def test_unknown_preset_is_a_config_error():
+    with pytest.raises(ConfigError, match="unknown preset"):
+        BuildConfig.from_dict(ash_doc(preset="scarlet-9"))
+
+
+def test_per_shape_options_give_each_shape_its_own_body():
+    doc = ash_doc(spheres={"n_spheres": 40})
+    doc["coating"][0]["spheres"] = {"n_spheres": 12}
+    grower = Grower(BuildConfig.from_dict(doc))
+    counts = {spec.name: len(body.radii) for spec, body in grower.bodies.items()}
+    assert counts == {"coarse_ash": 40, "fine_ash": 12}
+
+
+def test_per_shape_options_are_checked():
+    doc = ash_doc()
+    doc["coating"][0]["spheres"] = {"n_sphere": 12}
+    with pytest.raises(ConfigError, match=r"\[coating 1\] per-shape \[spheres\].*n_sphere"):
+        BuildConfig.from_dict(doc)
+    doc = ash_doc(coating=[{"shape": "coarse_ash", "spheres": {"n_spheres": 5}}])
+    with pytest.raises(ConfigError, match="other per-shape backend options"):
+        BuildConfig.from_dict(doc)
+
+
+def test_preset_fine_ash_filling_covers_the_original_fraction():
+    grower = Grower(BuildConfig.from_dict(ash_doc(preset="scarlet-1.0")))
+    fine = next(b for s, b in grower.bodies.items() if s.name == "fine_ash")
+    assert len(fine.radii) == 15
+    # The study's stored 15-sphere filling covers 0.466 of the fine-ash volume.
+    assert fine.volume_fraction == pytest.approx(0.466, abs=0.02)
+
+
+def test_random_first_sphere_leaves_the_centre_free():
+    grower = Grower(BuildConfig.from_dict(ash_doc()))
+    mesh = next(s for s in grower.shapes.values() if s.spec.name == "fine_ash").mesh
+    centred, _ = pack_spheres(mesh, 5, 10, "surface", np.random.default_rng(3))
+    assert np.allclose(centred[0], 0.0)
+    random_first, radii = pack_spheres(mesh, 5, 10, "surface", np.random.default_rng(3), "random")
+    assert not np.allclose(random_first[0], 0.0)
+    gaps = np.linalg.norm(random_first[:, None] - random_first[None], axis=2)
+    gaps -= radii[:, None] + radii[None]
+    assert (gaps[~np.eye(5, dtype=bool)] >= -1e-9).all()  # still non-overlapping
+
+
+def test_config_report_names_the_source_of_each_value(tmp_path: Path):
+    path = tmp_path / "c.toml"
+    path.write_text(
+        'preset = "scarlet-1.0"\n[core]\nshape = "coarse_ash"\nsize = 40.0\n'
+        '[[coating]]\nshape = "fine_ash"\n[sizes]\nvalues = [10.0]\n'
+        "[placement]\nn_rays = 2\n",
+        encoding="utf-8",
+    )
+    rows = {k: (v, s) for k, v, s in resolved_sources(path, {"placement.seed": 9})}
+    assert rows["placement.seed"] == (9, "flag")
+    assert rows["placement.n_rays"] == (2, "file")
+    assert rows["placement.envelope"] == ("spheres", "preset")
+    assert rows["coating.0.spheres.n_spheres"] == (15, "preset")
+    assert rows["placement.cone_aperture_deg"] == (1.0, "default")
+    assert rows["preset"] == ("scarlet-1.0", "file")
