@@ -41,6 +41,8 @@ class Profile:
     real_orders: tuple[str, ...] = ("random", "sequential")
     real_shapes: tuple[str, ...] = ("ellipsoids", "spheres")
     real_repetitions: int = 5
+    #: Seeds per configuration of the ``paper`` family (not in the quick set unless asked).
+    paper_repetitions: int = 5
 
 
 FULL = Profile("full")
@@ -60,6 +62,7 @@ QUICK = Profile(
     real_orders=("random",),
     real_shapes=("ellipsoids",),
     real_repetitions=2,
+    paper_repetitions=2,
 )
 
 

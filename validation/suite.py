@@ -22,7 +22,11 @@ from validation.results import Section
 
 #: Case families in the order they run: each is the module ``validation.<name>`` with a
 #: ``run(ctx) -> Section`` (imported when run, so that building the command line is cheap).
-CASES = ("analytic", "convergence", "fe_plane", "real_aggregates", "envelopes", "invariants")
+CASES = (
+    "analytic", "convergence", "fe_plane", "real_aggregates", "paper", "envelopes", "invariants"
+)  # fmt: skip
+#: Families of the full set only: ``--quick`` runs them (at reduced size) only with --only.
+FULL_ONLY = ("paper",)
 
 
 def run_case(name: str, ctx: Context) -> Section:
@@ -78,6 +82,8 @@ def run_suite(
     store = RecordStore.of_report(folder, fresh)
     ctx = Context(folder, profile, shared_data_dir(data), jobs or os.cpu_count() or 1, store)
     chosen = list(CASES) if not only else [n for n in CASES if n in only]
+    if quick and not only:
+        chosen = [n for n in chosen if n not in FULL_ONLY]
     sections = [run_case(name, ctx) for name in chosen]
     elapsed = time.perf_counter() - started
     preamble = (

@@ -1,0 +1,127 @@
+"""Reproduction of the original study (Rossi & Bonadonna 2021): real aggregates.
+
+The study's real-aggregate cases (``examples/EJ15_*.toml``, ``examples/27Sk21_loose.toml``)
+are grown three ways, for the same seeds: under ``preset = "scarlet-1.0"`` (the study's
+choices: spheres envelope, 15 spheres per fine-ash and 30 per coarse-ash ellipsoid, vertex
+radius rule, Z–X–Z orientations, candidate closest to the core), with our defaults (mesh
+envelope, 300 spheres per shape) and with the exact backend (mesh envelope). One more row
+emulates a defect of the original code: its shape-by-size test made every 27Sk21 coating
+particle a fine-ash ellipsoid (54 of the 750 should be coarse ash). The table sets each
+mean beside the study's published value and the measured real aggregate.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from typing import Any
+
+import numpy as np
+
+from scarlet.config import read_document
+from validation.compare import seeds_for
+from validation.context import Context
+from validation.report import number
+from validation.results import Row, Section
+from validation.runs import EnvelopeChoice, RunRecord, RunSpec, Setting
+
+TITLE = "Reproducing the original study"
+
+#: Case -> (example file, the study's value as text, the study's porosity range).
+STUDY = {
+    "EJ15 loose": ("EJ15_loose", "73–76 %", (0.73, 0.76)),
+    "EJ15 tight": ("EJ15_tight", "≈ 30 %", (0.28, 0.32)),
+    "27Sk21 loose": ("27Sk21_loose", "≈ 73 % at ≈ 600 µm", (0.71, 0.75)),
+}
+#: Measured real aggregates (porosity range, D_agg in µm as text).
+OBSERVED = {
+    "EJ15": ("0.80–0.97", "≈ 200 µm"),
+    "27Sk21": ("0.86 ± 0.04 (ρ 310 ± 50 kg/m³)", "635 ± 50 µm"),
+}
+#: How each case is grown: label, backend, envelope, document edit.
+METHODS = ("preset", "our defaults", "exact")
+
+
+def _document(ctx: Context, example: str, method: str, all_fine: bool) -> dict[str, Any]:
+    doc = copy.deepcopy(read_document(ctx.examples / f"{example}.toml"))
+    if method != "preset":
+        doc.pop("preset", None)
+        doc.setdefault("placement", {})["envelope"] = "mesh"
+        doc["spheres"] = {"n_spheres": 300}
+    if all_fine:
+        doc["coating"] = [{"shape": "fine_ash"}]
+    return doc
+
+
+def _cases(ctx: Context) -> list[tuple[str, str, str, dict[str, Any]]]:
+    """(case, method, envelope, document) of every configuration."""
+    cases = []
+    for case, (example, _, _) in STUDY.items():
+        for method in METHODS:
+            envelope = "spheres" if method == "preset" else "mesh"
+            cases.append((case, method, envelope, _document(ctx, example, method, False)))
+    doc = _document(ctx, "27Sk21_loose", "preset", True)
+    cases.append(("27Sk21 loose, all coating fine ash (original code's defect)", "preset",
+                  "spheres", doc))  # fmt: skip
+    return cases
+
+
+def _mean_sd(values: list[float]) -> tuple[float, float]:
+    data = np.asarray([v for v in values if np.isfinite(v)], dtype=float)
+    if not len(data):
+        return float("nan"), float("nan")
+    return float(data.mean()), float(data.std(ddof=1)) if len(data) > 1 else 0.0
+
+
+def run(ctx: Context) -> Section:
+    """Grow the study's real-aggregate cases under the preset, our defaults and exact."""
+    started = time.perf_counter()
+    seeds_count = ctx.profile.paper_repetitions
+    section = Section("paper", TITLE, intro=__doc__.split("\n\n", 1)[1].strip())
+    specs = []
+    cases = _cases(ctx)
+    for case, method, envelope, doc in cases:
+        backend = "exact" if method == "exact" else "spheres"
+        envelopes = (EnvelopeChoice(envelope, envelope),)
+        group = f"paper {case} [{method}]"
+        for seed in seeds_for(doc, seeds_count):
+            specs.append(RunSpec(group, Setting(backend), seed, doc, str(ctx.examples), envelopes))
+    records = ctx.run(specs, TITLE)
+    lines = [
+        "| case | grown with | porosity | D_agg (µm) | study | real aggregate |",
+        "|---|---|---|---|---|---|",
+    ]
+    for case, method, envelope, _ in cases:
+        runs: list[RunRecord] = [r for r in records if r.group == f"paper {case} [{method}]"]
+        ok = [r for r in runs if r.error is None]
+        porosity = _mean_sd([r.porosity.get(envelope, float("nan")) for r in ok])
+        size = _mean_sd([r.size for r in ok])
+        key = case.split(",")[0]
+        study_text, study_range = STUDY[key][1], STUDY[key][2]
+        name = case.split()[0]
+        setting = f"{method}, {envelope} envelope, {len(ok)} seeds"
+        section.rows.append(Row(f"{case}: porosity", "exact" if method == "exact" else "spheres",
+                                envelope, setting, float(np.mean(study_range)), porosity[0],
+                                source=f"the study: {study_text}"))  # fmt: skip
+        observed = OBSERVED[name]
+        lines.append(
+            f"| {case} | {method} ({envelope} envelope) | {number(porosity[0], 3)} ± "
+            f"{number(porosity[1], 2)} | {number(size[0], 3)} ± {number(size[1], 2)} | "
+            f"{study_text} | {observed[0]} at {observed[1]} |"
+        )
+    section.tables.append("\n".join(lines))
+    section.intro += (
+        f"\n\n{seeds_count} seeds per configuration. The porosity rows are measurements "
+        "beside the study's value (no bound is claimed)."
+    )
+    section.advice = (
+        "Under the preset the sphere backend reproduces the study's own numbers where its "
+        "choices decide them: the sparse sphere fillings (15–30 spheres per ash particle) "
+        "and the hull of the sphere surfaces make aggregates that look dense in that "
+        "envelope. With 300 spheres and the mesh envelope, and with exact geometry, the same "
+        "aggregates are more porous: the particles' real surfaces keep them apart, and the "
+        "envelope is the hull of what is really there. Compare the exact rows with the "
+        "measured real aggregates, not with the study's curves."
+    )
+    section.elapsed_s = time.perf_counter() - started
+    return section
