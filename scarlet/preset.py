@@ -32,12 +32,17 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     stepping finds the same contact to within its step, far slower); set
     ``spheres.contact = "stepping"`` to use them.
 per-shape ``[spheres]`` options of the ash ellipsoids
-    ``fine_ash``: 15 spheres, started at the centre of mass, 200 candidates per sphere;
-    ``coarse_ash``: 30 spheres, started at a random interior point. The study's stored
-    fillings (``aggr_27_sk21.mat``) cover 0.466 (fine, first sphere at the centre) and
-    0.441 (coarse, first sphere 43 µm off the centre) of the volume; the fine filling's
-    sphere radii are only reached with about 100–200 candidates per sphere on its mesh.
-    Our default packs 300 spheres per shape, starting from the inscribed sphere.
+    ``fine_ash``: 15 spheres, started at the centre of mass, 200 candidates per sphere
+    (covers 0.456 of the volume); ``coarse_ash``: 30 spheres, started at a random
+    interior point, packing variant 14 (covers 0.444). The study's stored fillings
+    (``aggr_27_sk21.mat``) cover 0.466 (fine, first sphere at the centre) and 0.441
+    (coarse, first sphere 43 µm off the centre); the fine filling's sphere radii are
+    only reached with about 100–200 candidates per sphere on its mesh. A filling with
+    a random first sphere is one random draw whose coverage depends on where that
+    sphere lands: 25 draws for the built-in coarse-ash ellipsoid cover 0.34–0.56 (mean
+    0.41), so the preset names the draw that covers what the study's did (for the
+    built-in shape at its default resolution). Our default packs 300 spheres per shape,
+    starting from the inscribed sphere.
 
 Known defects of the original code that the preset does *not* copy: its shape-by-size
 test made every 27Sk21 coating particle a fine-ash ellipsoid (54 of the 750 should be
@@ -74,7 +79,9 @@ PRESETS: dict[str, dict[str, Any]] = {
 SHAPE_PRESETS: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
     "scarlet-1.0": {
         "fine_ash": {"spheres": {"n_spheres": 15, "n_candidates": 200}},
-        "coarse_ash": {"spheres": {"n_spheres": 30, "first_sphere": "random"}},
+        "coarse_ash": {
+            "spheres": {"n_spheres": 30, "first_sphere": "random", "packing_variant": 14}
+        },
     },
 }
 

@@ -226,6 +226,10 @@ class SphereBackend(Backend):
         Where the packing starts: the largest sphere at the centre of mass, or a sphere
         at a random interior point (the original's coarse-ash filling; see
         :func:`scarlet_spheres.packing.pack_spheres`).
+    ``packing_variant`` (int, 0)
+        0: the packing seeded by the shape and the options; k ≥ 1: the k-th other random
+        packing with the same options (the preset picks the ones that cover the study's
+        stored fillings; see :mod:`scarlet.preset`).
     ``contact`` ("analytic" | "stepping", "analytic")
         Exact time of impact, or the paper's stepping search.
     ``step`` (float, 0.05)
@@ -246,6 +250,7 @@ class SphereBackend(Backend):
         "outer_only": False,
         "radius_rule": "surface",
         "first_sphere": "centre",
+        "packing_variant": 0,
         "contact": "analytic",
         "step": 0.05,
         "fine_step": 0.0005,
@@ -263,6 +268,7 @@ class SphereBackend(Backend):
         limits = {
             "n_spheres": (1, 1_000_000),
             "n_candidates": (1, 10_000),
+            "packing_variant": (0, 1_000_000),
             "envelope_points_per_sphere": (8, 100_000),
         }
         for key, (low, high) in limits.items():
@@ -292,6 +298,7 @@ class SphereBackend(Backend):
             outer_only=self.options["outer_only"],
             cache=self._cache,
             first_sphere=self.options["first_sphere"],
+            variant=self.options["packing_variant"],
         )
         order, group_starts = group_spheres(packing.centres, packing.radii)
         return SphereBody(

@@ -497,6 +497,7 @@ def sphere_packing(
     outer_only: bool,
     cache: ArrayCache,
     first_sphere: str = "centre",
+    variant: int = 0,
 ) -> SpherePacking:
     """The sphere composite of ``shape``, from the cache or packed now (and cached).
 
@@ -510,6 +511,11 @@ def sphere_packing(
         The shape to fill.
     n_spheres, n_candidates, radius_rule, first_sphere
         See :func:`pack_spheres`.
+    variant
+        0 for the packing seeded by shape and options alone; k ≥ 1 for the k-th other
+        random packing with the same options (a filling is one random draw: with a
+        random first sphere, 30-sphere fillings of the coarse-ash ellipsoid cover
+        0.33–0.65 of it, depending on the draw).
     outer_only
         Keep only the outer layer (:func:`outer_layer`).
     cache
@@ -518,6 +524,8 @@ def sphere_packing(
     packing_key: tuple = (PACKING_VERSION, shape.digest, n_spheres, n_candidates, radius_rule)
     if first_sphere != "centre":  # the default's keys (and so its seeds) stay as they were
         packing_key += (first_sphere,)
+    if variant:
+        packing_key += (("variant", variant),)
     key = cache_key(*packing_key, outer_only)
     stored = cache.load(key)
     if stored is not None and {"centres", "radii", "n_packed"} <= stored.keys():

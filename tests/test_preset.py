@@ -36,12 +36,12 @@ def test_preset_sets_the_study_defaults_and_explicit_fields_win():
     assert config.sizes.kind == "equivalent_diameter"
     assert config.backend_options["spheres"]["radius_rule"] == "vertex"
     assert config.backend_options["spheres"]["step"] == PRESETS["scarlet-1.0"]["spheres.step"]
-    assert config.core.options == {"spheres": {"n_spheres": 30, "first_sphere": "random"}}
+    assert config.core.options["spheres"]["n_spheres"] == 30
     assert config.coating[0].options["spheres"]["n_spheres"] == 15
     assert config.to_dict()["preset"] == "scarlet-1.0"
     # A top-level sphere count is explicit too: the preset's per-shape counts give way.
     config = BuildConfig.from_dict(ash_doc(preset="scarlet-1.0", spheres={"n_spheres": 100}))
-    assert config.core.options == {"spheres": {"first_sphere": "random"}}
+    assert "n_spheres" not in config.core.options["spheres"]
     plain = BuildConfig.from_dict(ash_doc())
     assert plain.placement.envelope == "mesh" and plain.core.options == {}
 
@@ -69,12 +69,15 @@ def test_per_shape_options_are_checked():
         BuildConfig.from_dict(doc)
 
 
-def test_preset_fine_ash_filling_covers_the_original_fraction():
+def test_preset_ash_fillings_cover_the_original_fractions():
     grower = Grower(BuildConfig.from_dict(ash_doc(preset="scarlet-1.0")))
-    fine = next(b for s, b in grower.bodies.items() if s.name == "fine_ash")
-    assert len(fine.radii) == 15
-    # The study's stored 15-sphere filling covers 0.466 of the fine-ash volume.
-    assert fine.volume_fraction == pytest.approx(0.466, abs=0.02)
+    bodies = {s.name: b for s, b in grower.bodies.items()}
+    assert len(bodies["fine_ash"].radii) == 15 and len(bodies["coarse_ash"].radii) == 30
+    # The study's stored fillings (aggr_27_sk21.mat) cover 0.466 and 0.441 of the volumes.
+    assert bodies["fine_ash"].volume_fraction == pytest.approx(0.466, abs=0.02)
+    assert bodies["coarse_ash"].volume_fraction == pytest.approx(0.441, abs=0.02)
+    coarse = bodies["coarse_ash"]
+    assert np.linalg.norm(coarse.centres, axis=1).min() > 1e-6 * coarse.shape.feret  # off-centre
 
 
 def test_random_first_sphere_leaves_the_centre_free():

@@ -95,7 +95,9 @@ def run(ctx: Context) -> Section:
         runs: list[RunRecord] = [r for r in records if r.group == f"paper {case} [{method}]"]
         ok = [r for r in runs if r.error is None]
         porosity = _mean_sd([r.porosity.get(envelope, float("nan")) for r in ok])
-        size = _mean_sd([r.size for r in ok])
+        # D_agg = (6·V_ext/π)^(1/3) in the envelope the porosity uses.
+        size = _mean_sd([(6.0 * r.volume_envelope.get(envelope, np.nan) / np.pi) ** (1 / 3)
+                         for r in ok])  # fmt: skip
         key = case.split(",")[0]
         study_text, study_range = STUDY[key][1], STUDY[key][2]
         name = case.split()[0]
