@@ -47,7 +47,7 @@ from scarlet.errors import ScarletError
 from scarlet.metrics import GrowthMetrics, summary
 from scarlet.registry import get_backend
 from scarlet.sampling import cap_directions, rotations, uniform_direction
-from scarlet.shape_options import prepare_bodies
+from scarlet.shape_options import envelope_bodies, prepare_bodies
 from scarlet.shapes import Shape, load_shape
 from scarlet.sizes import Arrival, plan_arrivals
 
@@ -124,12 +124,12 @@ class Grower:
         )
         if config.envelope == name:
             self.envelope.use_bodies(self.bodies)
-        elif config.envelope != "mesh" and any(config.envelope in o for o in per_shape.values()):
-            # Another backend's envelope, with this config's per-shape options for it.
-            other = get_backend(config.envelope)(
-                config.backend_options.get(config.envelope, {}), cache_root
+        else:  # another backend's envelope, with this config's per-shape options for it
+            self.envelope.use_bodies(
+                envelope_bodies(
+                    config.envelope, config.backend_options, self.shapes, per_shape, cache_root
+                )
             )
-            self.envelope.use_bodies(prepare_bodies(other, self.shapes, per_shape, cache_root))
         self.rng = np.random.default_rng([seed, 1])
         core_shape = self.shapes[config.core.shape]
         core = Placement(

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from scarlet import atomic
+from scarlet import atomic, shape_options
 from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.envelope import EnvelopePoints
 from scarlet.errors import ScarletError
@@ -59,9 +59,13 @@ def evaluate_aggregate(
     density = float(material.get("density", 2500.0))
     unit = float(material.get("length_unit", 1e-6))
     options = {n: config[n] for n in available_backends() if isinstance(config.get(n), dict)}
+    per_shape = shape_options.from_document(config)
     results = {}
     for name in envelopes or envelope_names():
         points = EnvelopePoints(name, backend_options=options, cache_root=cache_root)
+        points.use_bodies(
+            shape_options.envelope_bodies(name, options, shapes, per_shape, cache_root)
+        )
         metrics, _ = evaluate(aggregate, shapes, points, density, unit)
         results[name] = metrics
     return results
@@ -87,7 +91,8 @@ def export_folder(
     cls = get_backend(backend)
     saved_options = config.get(backend, {}) if isinstance(config.get(backend), dict) else {}
     instance = cls({**saved_options, **options})
-    bodies = {spec: instance.prepare(shape) for spec, shape in shapes.items()}
+    per_shape = shape_options.from_document(config)
+    bodies = shape_options.prepare_bodies(instance, shapes, per_shape)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     report = instance.export(aggregate, bodies, out)

@@ -109,6 +109,47 @@ def collect(
     return out
 
 
+def from_document(doc: Mapping[str, Any]) -> dict[ShapeSpec, dict[str, dict[str, Any]]]:
+    """The per-shape options of a resolved config document (``BuildConfig.to_dict()``,
+    as saved in ``metrics.json``), keyed by the shapes its placements name."""
+    from scarlet.aggregate import ShapeSpec
+    from scarlet.config import _SHAPE_TABLE_KEYS
+    from scarlet.registry import available_backends
+
+    installed = set(available_backends())
+    coating = doc.get("coating", [])
+    tables = [doc.get("core", {}), *(coating if isinstance(coating, list) else [coating])]
+    out: dict[ShapeSpec, dict[str, dict[str, Any]]] = {}
+    for table in tables:
+        if not isinstance(table, Mapping) or not isinstance(table.get("shape"), str):
+            continue
+        own = {k: dict(v) for k, v in table.items() if k in installed and isinstance(v, Mapping)}
+        params = {k: v for k, v in table.items() if k not in _SHAPE_TABLE_KEYS | set(own)}
+        if own:
+            out[ShapeSpec.of(table["shape"], params)] = own
+    return out
+
+
+def envelope_bodies(
+    name: str,
+    backend_options: Mapping[str, Mapping[str, Any]],
+    shapes: Mapping[ShapeSpec, Shape],
+    per_shape: Mapping[ShapeSpec, ShapeOptions],
+    cache_root: str | Path | bool | None = None,
+) -> dict[ShapeSpec, Body]:
+    """Bodies of backend ``name`` for its envelope, with the per-shape options.
+
+    Empty for the mesh envelope or when no shape has its own options for ``name`` (the
+    envelope then prepares its bodies itself).
+    """
+    from scarlet.registry import get_backend
+
+    if name == "mesh" or not any(name in options for options in per_shape.values()):
+        return {}
+    backend = get_backend(name)(backend_options.get(name, {}), cache_root)
+    return prepare_bodies(backend, shapes, per_shape, cache_root)
+
+
 def prepare_bodies(
     backend: Backend,
     shapes: Mapping[ShapeSpec, Shape],

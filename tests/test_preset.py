@@ -107,3 +107,17 @@ def test_config_report_names_the_source_of_each_value(tmp_path: Path):
     assert rows["coating.0.spheres.n_spheres"] == (15, "preset")
     assert rows["placement.cone_aperture_deg"] == (1.0, "default")
     assert rows["preset"] == ("scarlet-1.0", "file")
+
+
+def test_evaluate_uses_the_per_shape_options_of_the_build(tmp_path: Path):
+    from scarlet.build import grow
+    from scarlet.evaluate import evaluate_folder
+    from scarlet.output import write_outputs
+
+    doc = ash_doc(preset="scarlet-1.0", output={"pictures": False})
+    doc["core"]["size"] = 40.0
+    doc["sizes"]["values"] = [12.0, 10.0, 8.0]
+    result = grow(BuildConfig.from_dict(doc), cache_root=False)
+    write_outputs(result, tmp_path)
+    again = evaluate_folder(tmp_path, ["spheres"])["spheres"]["porosity"]
+    assert again == pytest.approx(result.metrics["porosity"], abs=1e-9)
