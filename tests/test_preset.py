@@ -121,3 +121,24 @@ def test_evaluate_uses_the_per_shape_options_of_the_build(tmp_path: Path):
     write_outputs(result, tmp_path)
     again = evaluate_folder(tmp_path, ["spheres"])["spheres"]["porosity"]
     assert again == pytest.approx(result.metrics["porosity"], abs=1e-9)
+
+
+def test_examples_say_what_they_mean():
+    from scarlet.config import load_config
+    from scarlet.fit_spec import load_fit
+    from scarlet.sweep_spec import load_sweep
+
+    examples = Path(__file__).resolve().parent.parent / "examples"
+    for name in ("27Sk21_loose", "27Sk21_tight", "EJ15_loose", "EJ15_tight"):
+        config = load_config(examples / f"{name}.toml")
+        assert config.preset == "scarlet-1.0" and config.core.kind == "max_length"
+        assert config.core.size == (270.0 if name.startswith("27Sk21") else 40.0)
+        assert config.sizes.kind == "equivalent_diameter"
+    for name in ("recommended_27Sk21_loose", "recommended_EJ15_tight"):
+        config = load_config(examples / f"{name}.toml")
+        assert config.preset is None and config.envelope == "mesh"
+    dense = load_sweep(examples / "sweeps" / "particle_pairs_dense.toml")
+    assert dense.fixed["placement.cone_aperture_deg"] == 90.0
+    real = load_sweep(examples / "sweeps" / "27Sk21.toml")
+    assert {s.label for s in real.sets} == {"ellipsoids", "spheres"} and real.repetitions == 5
+    assert load_fit(examples / "fits" / "27Sk21.toml").max_points >= 10
