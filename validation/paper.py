@@ -86,6 +86,8 @@ def run(ctx: Context) -> Section:
         group = f"paper {case} [{method}]"
         for seed in seeds_for(doc, seeds_count):
             specs.append(RunSpec(group, Setting(backend), seed, doc, str(ctx.examples), envelopes))
+    # The study's own settings first, exact geometry (the longest builds) last.
+    specs.sort(key=lambda spec: spec.group.endswith("[exact]"))
     records = ctx.run(specs, TITLE)
     lines = [
         "| case | grown with | porosity | D_agg (µm) | study | real aggregate |",
