@@ -33,9 +33,12 @@ POROSITY_TOLERANCE = None
 def configuration(ctx: Context, name: str, setup: str, order: str, shapes: str) -> dict[str, Any]:
     """The config document of one real-aggregate configuration."""
     doc = copy.deepcopy(read_document(ctx.examples / f"{name}_{setup}.toml"))
-    # Our defaults, not the study's preset (the ``paper`` family runs that): N_sp = 300.
+    # Our defaults, not the study's preset (the ``paper`` family runs that): N_sp = 300,
+    # and the core sized by its equivalent diameter as in the published validation report
+    # (the study gave it as a maximum length; the backend comparison does not depend on it).
     doc.pop("preset", None)
     doc["spheres"] = {"n_spheres": 300}
+    doc["core"]["kind"] = "equivalent_diameter"
     doc["sizes"]["order"] = order
     if shapes == "spheres":
         doc["core"] = {k: v for k, v in doc["core"].items() if k in ("size", "kind")}
