@@ -66,6 +66,15 @@ def _cases(ctx: Context) -> list[tuple[str, str, str, dict[str, Any]]]:
     return cases
 
 
+def _verdict(value: float, bounds: tuple[float, float]) -> str:
+    """Where ``value`` lies against the study's porosity range."""
+    lo, hi = bounds
+    if lo <= value <= hi:
+        return "(within the study's range)"
+    side, gap = ("above", value - hi) if value > hi else ("below", lo - value)
+    return f"({side} the study's range by {number(gap, 2)})"
+
+
 def _mean_sd(values: list[float]) -> tuple[float, float]:
     data = np.asarray([v for v in values if np.isfinite(v)], dtype=float)
     if not len(data):
@@ -93,6 +102,7 @@ def run(ctx: Context) -> Section:
         "| case | grown with | porosity | D_agg (µm) | study | real aggregate |",
         "|---|---|---|---|---|---|",
     ]
+    verdicts = []
     for case, method, envelope, _ in cases:
         runs: list[RunRecord] = [r for r in records if r.group == f"paper {case} [{method}]"]
         ok = [r for r in runs if r.error is None]
@@ -108,6 +118,10 @@ def run(ctx: Context) -> Section:
                                 envelope, setting, float(np.mean(study_range)), porosity[0],
                                 source=f"the study: {study_text}"))  # fmt: skip
         observed = OBSERVED[name]
+        if method == "preset" and case in STUDY and np.isfinite(porosity[0]):
+            verdicts.append(
+                f"{case}: {number(porosity[0], 3)} {_verdict(porosity[0], study_range)}"
+            )
         lines.append(
             f"| {case} | {method} ({envelope} envelope) | {number(porosity[0], 3)} ± "
             f"{number(porosity[1], 2)} | {number(size[0], 3)} ± {number(size[1], 2)} | "
@@ -119,13 +133,15 @@ def run(ctx: Context) -> Section:
         "beside the study's value (no bound is claimed)."
     )
     section.advice = (
-        "Under the preset the sphere backend reproduces the study's own numbers where its "
-        "choices decide them: the sparse sphere fillings (15–30 spheres per ash particle) "
-        "and the hull of the sphere surfaces make aggregates that look dense in that "
-        "envelope. With 300 spheres and the mesh envelope, and with exact geometry, the same "
-        "aggregates are more porous: the particles' real surfaces keep them apart, and the "
-        "envelope is the hull of what is really there. Compare the exact rows with the "
-        "measured real aggregates, not with the study's curves."
+        "Under the preset (porosity in the spheres envelope): "
+        + ("; ".join(verdicts) or "no build finished")
+        + ". The study's porosities come from its choices: sparse sphere fillings (15–30 "
+        "spheres per ash particle) and the hull of the sphere surfaces, which is smaller "
+        "than the particles' own hull, so the aggregates look denser than they are. With "
+        "300 spheres and the mesh envelope, and with exact geometry, the same aggregates "
+        "are more porous: the real surfaces keep the particles apart and the envelope is "
+        "the hull of what is there. Compare the exact rows with the measured aggregates, "
+        "not with the study's curves."
     )
     section.elapsed_s = time.perf_counter() - started
     return section
