@@ -30,7 +30,6 @@ one.
 from __future__ import annotations
 
 import json
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -39,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic, progress
+from scarlet import atomic
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.backend import Backend, Body, Contacts, Scene
 from scarlet.config import BuildConfig
@@ -48,6 +47,7 @@ from scarlet.errors import ScarletError
 from scarlet.metrics import GrowthMetrics, summary
 from scarlet.registry import get_backend
 from scarlet.sampling import cap_directions, rotations, uniform_direction
+from scarlet.shape_options import envelope_bodies, prepare_bodies
 from scarlet.shapes import Shape, load_shape
 from scarlet.sizes import Arrival, plan_arrivals
 
@@ -160,16 +160,19 @@ class Grower:
         )
         specs = dict.fromkeys([config.core.shape, *(a.shape for a in self.arrivals)])
         self.shapes = {spec: load_shape(spec, config.base_dir) for spec in specs}
-        self.bodies = {}
-        with progress.task("preparing shapes", total=len(self.shapes), unit="shape") as bar:
-            for spec, shape in self.shapes.items():
-                self.bodies[spec] = self.backend.prepare(shape)
-                bar.advance()
+        per_shape = config.shape_options()
+        self.bodies = prepare_bodies(self.backend, self.shapes, per_shape, cache_root)
         self.envelope = EnvelopePoints(
             config.envelope, self.backend, config.backend_options, cache_root
         )
         if config.envelope == name:
             self.envelope.use_bodies(self.bodies)
+        else:  # another backend's envelope, with this config's per-shape options for it
+            self.envelope.use_bodies(
+                envelope_bodies(
+                    config.envelope, config.backend_options, self.shapes, per_shape, cache_root
+                )
+            )
         self.rng = np.random.default_rng([seed, 1])
         core_shape = self.shapes[config.core.shape]
         core = Placement(
@@ -355,6 +358,7 @@ class Grower:
         metrics = summary(self.aggregate, self.shapes, self.growth, self.history)
         metrics.update(
             backend=self.backend.name,
+            preset=self.config.preset,
             seed=self.config.placement.seed,
             apex=self.apex_mode,
             rays_missed=self.misses,

@@ -42,6 +42,8 @@ class Profile:
     real_orders: tuple[str, ...] = ("random", "sequential")
     real_shapes: tuple[str, ...] = ("ellipsoids", "spheres")
     real_repetitions: int = 5
+    #: Seeds per configuration of the ``paper`` family (not in the quick set unless asked).
+    paper_repetitions: int = 5
 
 
 FULL = Profile("full")
@@ -61,6 +63,7 @@ QUICK = Profile(
     real_orders=("random",),
     real_shapes=("ellipsoids",),
     real_repetitions=2,
+    paper_repetitions=2,
 )
 
 
