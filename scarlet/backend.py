@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
-from scarlet.errors import ConfigError
+from scarlet.options import OptionTable, options_from_defaults
 
 if TYPE_CHECKING:
     from scarlet.aggregate import Aggregate, Placement, ShapeSpec
@@ -50,6 +50,25 @@ class Contact:
 
     travel: float
     partners: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class CliFlag:
+    """A command-line flag that a backend contributes (it sets one of its options).
+
+    Attributes
+    ----------
+    flag
+        The flag, e.g. ``"--bond"``.
+    option
+        The backend option it sets (its type, bounds and doc come from the declaration).
+    commands
+        The commands that take it (``"build"``, ``"export"``).
+    """
+
+    flag: str
+    option: str
+    commands: tuple[str, ...] = ("build", "export")
 
 
 class Scene(ABC):
@@ -101,14 +120,26 @@ class Scene(ABC):
             ``None`` if the body travels ``max_travel`` without touching (a miss).
         """
 
-    @abstractmethod
     def overlapping(self, body: Body, placement: Placement, tolerance: float) -> tuple[int, ...]:
         """Scene indices of bodies that ``body`` at ``placement`` penetrates by more than
-        ``tolerance`` (used to check the no-interpenetration invariant)."""
+        ``tolerance``.
+
+        Optional: only the validation suite's no-interpenetration check calls it (see
+        :func:`supports_overlapping`). The default raises :class:`NotImplementedError`.
+        """
+        raise NotImplementedError(
+            f"{type(self).__name__} does not implement Scene.overlapping(); the "
+            "no-interpenetration check of the validation needs it"
+        )
 
     @abstractmethod
     def __len__(self) -> int:
         """Number of bodies in the scene."""
+
+
+def supports_overlapping(scene: Scene) -> bool:
+    """True if ``scene``'s class implements the optional :meth:`Scene.overlapping`."""
+    return type(scene).overlapping is not Scene.overlapping
 
 
 class Backend(ABC):
@@ -129,10 +160,24 @@ class Backend(ABC):
     name: ClassVar[str]
     #: Name of the envelope this backend's porosity uses natively.
     envelope: ClassVar[str] = "mesh"
-    #: Option names and their default values (types are checked against these).
+    #: The declared options (the config table named after the backend). Subclasses
+    #: declare an :class:`~scarlet.options.OptionTable` titled ``"[name]"`` with noun
+    #: ``"option"``; :attr:`defaults` and :attr:`choices` are derived from it. (A
+    #: 0.1.0-style subclass that sets only ``defaults`` and ``choices`` still works.)
+    option_table: ClassVar[OptionTable] = OptionTable("[backend]", (), noun="option")
+    #: Option names and their default values (derived from :attr:`option_table`).
     defaults: ClassVar[Mapping[str, Any]] = {}
-    #: For string options: the allowed values.
+    #: For string options: the allowed values (derived from :attr:`option_table`).
     choices: ClassVar[Mapping[str, tuple[str, ...]]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "option_table" not in cls.__dict__ and "defaults" in cls.__dict__:
+            cls.option_table = options_from_defaults(
+                f"[{getattr(cls, 'name', cls.__name__)}]", cls.defaults, cls.choices
+            )
+        cls.defaults = cls.option_table.defaults()
+        cls.choices = {o.name: o.choices for o in cls.option_table if o.choices}
 
     def __init__(
         self, options: Mapping[str, Any] | None = None, cache_root: str | Path | bool | None = None
@@ -142,47 +187,32 @@ class Backend(ABC):
 
     @classmethod
     def validate_options(cls, options: Mapping[str, Any]) -> dict[str, Any]:
-        """Check option names and types against :attr:`defaults`; return the full set.
+        """Check options against :attr:`option_table`; return the full set.
 
         Raises
         ------
         ConfigError
-            For an unknown option, a value of the wrong type, or a string outside
-            :attr:`choices`. Subclasses add range checks in :meth:`check_options`.
+            For an unknown option, a value of the wrong type or out of its declared
+            bounds or choices. Subclasses add checks between options in
+            :meth:`check_options`.
         """
-        resolved = dict(cls.defaults)
-        for key, value in options.items():
-            if key not in cls.defaults:
-                known = ", ".join(sorted(cls.defaults)) or "none"
-                raise ConfigError(
-                    f"[{cls.name}] has no option '{key}' (options of this backend: {known})"
-                )
-            default = cls.defaults[key]
-            if isinstance(default, bool):
-                ok = isinstance(value, bool)
-            elif isinstance(default, int):
-                ok = isinstance(value, int) and not isinstance(value, bool)
-            elif isinstance(default, float):
-                ok = isinstance(value, int | float) and not isinstance(value, bool)
-                value = float(value) if ok else value
-            elif isinstance(default, str):
-                ok = isinstance(value, str)
-            else:
-                ok = True
-            if not ok:
-                raise ConfigError(
-                    f"[{cls.name}] {key} = {value!r}: expected a {type(default).__name__}"
-                )
-            if key in cls.choices and value not in cls.choices[key]:
-                allowed = ", ".join(repr(c) for c in cls.choices[key])
-                raise ConfigError(f"[{cls.name}] {key} = {value!r}: must be one of {allowed}")
-            resolved[key] = value
+        resolved = cls.option_table.resolve(options)
         cls.check_options(resolved)
         return resolved
 
     @classmethod  # noqa: B027 (an optional hook: the default checks nothing more)
     def check_options(cls, options: dict[str, Any]) -> None:
-        """Range checks on resolved options; raise ConfigError on a bad value."""
+        """Checks between resolved options; raise ConfigError on a bad combination."""
+
+    @classmethod
+    def cli_flags(cls) -> tuple[CliFlag, ...]:
+        """Command-line flags of ``scarlet build`` and ``scarlet export`` for this backend.
+
+        Each flag sets one of the backend's options (e.g. ``--bond`` sets
+        ``exact.bond``); the CLI adds the flags of every installed backend. The default
+        contributes none.
+        """
+        return ()
 
     @abstractmethod
     def prepare(self, shape: Shape) -> Body:

@@ -24,6 +24,7 @@ are exactly L, I, S.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -31,38 +32,13 @@ import numpy as np
 import trimesh
 
 from scarlet.errors import ConfigError
+from scarlet.options import REQUIRED, Option, OptionTable
 
 DEFAULT_SUBDIVISIONS = 4
 MAX_SUBDIVISIONS = 7
 MAX_MENGER_LEVEL = 4
 FINE_ASH_AXES = (28.9, 24.0, 11.1)
 COARSE_ASH_AXES = (158.0, 138.7, 116.4)
-
-
-def _number(shape: str, name: str, value: Any) -> float:
-    """A finite real parameter value, or a ConfigError naming the parameter."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ConfigError(f"shape {shape!r}: parameter {name!r} must be a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ConfigError(f"shape {shape!r}: parameter {name!r} must be finite, got {value!r}")
-    return number
-
-
-def _integer(shape: str, name: str, value: Any, low: int, high: int) -> int:
-    """An integer parameter value in [low, high], or a ConfigError naming the parameter."""
-    number = _number(shape, name, value)
-    if number != int(number) or not low <= number <= high:
-        raise ConfigError(
-            f"shape {shape!r}: parameter {name!r} must be an integer from {low} to {high}, "
-            f"got {value!r}"
-        )
-    return int(number)
-
-
-def _subdivisions(shape: str, params: Mapping[str, Any]) -> int:
-    value = params.get("subdivisions", DEFAULT_SUBDIVISIONS)
-    return _integer(shape, "subdivisions", value, 1, MAX_SUBDIVISIONS)
 
 
 def _ellipsoid_mesh(axes: tuple[float, float, float], subdivisions: int) -> trimesh.Trimesh:
@@ -86,43 +62,23 @@ def ellipsoid_axes(params: Mapping[str, Any]) -> tuple[float, float, float]:
     ConfigError
         If both or neither forms are given, or a value is not a positive finite number.
     """
-    lef = [key for key in ("L", "e", "f") if key in params]
-    if "axes" in params:
+    given = {k: v for k, v in ELLIPSOID.resolve(params, fill=False).items() if v is not None}
+    lef = [key for key in ("L", "e", "f") if key in given]
+    if "axes" in given:
         if lef:
             raise ConfigError(
                 f"shape 'ellipsoid': give either 'axes' or 'L', 'e', 'f', not both "
                 f"(found 'axes' and {', '.join(map(repr, lef))})"
             )
-        raw = params["axes"]
-        if isinstance(raw, str | bytes) or not hasattr(raw, "__len__") or len(raw) != 3:
-            raise ConfigError(
-                f"shape 'ellipsoid': parameter 'axes' must be three lengths [L, I, S], got {raw!r}"
-            )
-        values = [_number("ellipsoid", "axes", v) for v in raw]
-        if min(values) <= 0:
-            raise ConfigError(
-                f"shape 'ellipsoid': parameter 'axes' must be positive lengths, got {list(raw)!r}"
-            )
-        big, mid, small = sorted(values, reverse=True)
-        return (big, mid, small)
+        return given["axes"]
     if len(lef) != 3:
-        missing = [key for key in ("L", "e", "f") if key not in params]
+        missing = [key for key in ("L", "e", "f") if key not in given]
         raise ConfigError(
             "shape 'ellipsoid' needs 'axes' = [L, I, S], or 'L' with elongation 'e' = I/L and "
             f"flatness 'f' = S/I (missing: {', '.join(map(repr, missing))})"
         )
-    length = _number("ellipsoid", "L", params["L"])
-    if length <= 0:
-        raise ConfigError(f"shape 'ellipsoid': parameter 'L' must be positive, got {length!r}")
-    ratios = {}
-    for key in ("e", "f"):
-        ratios[key] = _number("ellipsoid", key, params[key])
-        if not 0 < ratios[key] <= 1:
-            raise ConfigError(
-                f"shape 'ellipsoid': parameter {key!r} must be in (0, 1], got {params[key]!r}"
-            )
-    intermediate = length * ratios["e"]
-    return (length, intermediate, intermediate * ratios["f"])
+    intermediate = given["L"] * given["e"]
+    return (given["L"], intermediate, intermediate * given["f"])
 
 
 def menger_solid(level: int) -> np.ndarray:
@@ -188,12 +144,56 @@ def voxel_surface(solid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vertices, faces
 
 
+def _three_lengths(values: list) -> tuple[float, float, float] | None:
+    """Three positive finite lengths, sorted L ≥ I ≥ S (``None`` if they are not)."""
+    ok = len(values) == 3 and all(
+        isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+        for v in values
+    )
+    return tuple(sorted((float(v) for v in values), reverse=True)) if ok else None  # type: ignore[return-value]
+
+
+def _parameters(shape: str, doc: str, *options: Option) -> OptionTable:
+    return OptionTable(f"shape {shape!r}", options, doc, noun="parameter")
+
+
+_SUBDIVISIONS = Option(
+    "subdivisions", int, DEFAULT_SUBDIVISIONS,
+    "icosphere subdivisions (each step up: 4× the triangles, ¼ the volume error)",
+    low=1, high=MAX_SUBDIVISIONS, rule=f"must be an integer from 1 to {MAX_SUBDIVISIONS}",
+)  # fmt: skip
+_RATIO = {"low": 0.0, "high": 1.0, "low_open": True}
+#: The declared parameters of each built-in shape.
+SPHERE = _parameters("sphere", "Diameter 1.", _SUBDIVISIONS)
+ELLIPSOID = _parameters(
+    "ellipsoid",
+    "Full axes L ≥ I ≥ S along x, y, z: give `axes`, or `L`, `e` and `f`.",
+    Option("axes", list, None, "full axes [L, I, S] (any order)", convert=_three_lengths,
+           rule="must be three positive lengths [L, I, S]"),
+    Option("L", float, None, "longest axis", low=0.0, low_open=True),
+    Option("e", float, None, "elongation I/L", **_RATIO),
+    Option("f", float, None, "flatness S/I", **_RATIO),
+    _SUBDIVISIONS,
+)  # fmt: skip
+CUBE = _parameters("cube", "Edge 1.")
+MENGER = _parameters(
+    "menger",
+    "Menger sponge in a cube of edge 1, volume (20/27)^level.",
+    Option("level", int, REQUIRED, "recursion level", low=0, high=MAX_MENGER_LEVEL,
+           rule=f"must be an integer from 0 to {MAX_MENGER_LEVEL}"),
+)  # fmt: skip
+FINE_ASH = _parameters("fine_ash", "Ellipsoid of L, I, S = 28.9, 24.0, 11.1 µm.", _SUBDIVISIONS)
+COARSE_ASH = _parameters(
+    "coarse_ash", "Ellipsoid of L, I, S = 158.0, 138.7, 116.4 µm.", _SUBDIVISIONS
+)
+
+
 def _sphere(params: Mapping[str, Any]) -> trimesh.Trimesh:
-    return _ellipsoid_mesh((1.0, 1.0, 1.0), _subdivisions("sphere", params))
+    return _ellipsoid_mesh((1.0, 1.0, 1.0), params["subdivisions"])
 
 
 def _ellipsoid(params: Mapping[str, Any]) -> trimesh.Trimesh:
-    return _ellipsoid_mesh(ellipsoid_axes(params), _subdivisions("ellipsoid", params))
+    return _ellipsoid_mesh(ellipsoid_axes(params), params["subdivisions"])
 
 
 def _cube(params: Mapping[str, Any]) -> trimesh.Trimesh:
@@ -201,29 +201,32 @@ def _cube(params: Mapping[str, Any]) -> trimesh.Trimesh:
 
 
 def _menger(params: Mapping[str, Any]) -> trimesh.Trimesh:
-    if "level" not in params:
-        raise ConfigError("shape 'menger' needs parameter 'level' (0, 1, 2, ...)")
-    level = _integer("menger", "level", params["level"], 0, MAX_MENGER_LEVEL)
+    level = params["level"]
     vertices, faces = voxel_surface(menger_solid(level))
     return trimesh.Trimesh(vertices=vertices / 3.0**level - 0.5, faces=faces, process=False)
 
 
 def _fine_ash(params: Mapping[str, Any]) -> trimesh.Trimesh:
-    return _ellipsoid_mesh(FINE_ASH_AXES, _subdivisions("fine_ash", params))
+    return _ellipsoid_mesh(FINE_ASH_AXES, params["subdivisions"])
 
 
 def _coarse_ash(params: Mapping[str, Any]) -> trimesh.Trimesh:
-    return _ellipsoid_mesh(COARSE_ASH_AXES, _subdivisions("coarse_ash", params))
+    return _ellipsoid_mesh(COARSE_ASH_AXES, params["subdivisions"])
 
 
-_BUILDERS: dict[str, tuple[Callable[[Mapping[str, Any]], trimesh.Trimesh], frozenset[str]]] = {
-    "sphere": (_sphere, frozenset({"subdivisions"})),
-    "ellipsoid": (_ellipsoid, frozenset({"axes", "L", "e", "f", "subdivisions"})),
-    "cube": (_cube, frozenset()),
-    "menger": (_menger, frozenset({"level"})),
-    "fine_ash": (_fine_ash, frozenset({"subdivisions"})),
-    "coarse_ash": (_coarse_ash, frozenset({"subdivisions"})),
+_BUILDERS: dict[str, tuple[Callable[[Mapping[str, Any]], trimesh.Trimesh], OptionTable]] = {
+    "sphere": (_sphere, SPHERE),
+    "ellipsoid": (_ellipsoid, ELLIPSOID),
+    "cube": (_cube, CUBE),
+    "menger": (_menger, MENGER),
+    "fine_ash": (_fine_ash, FINE_ASH),
+    "coarse_ash": (_coarse_ash, COARSE_ASH),
 }
+
+
+def builtin_parameters() -> list[OptionTable]:
+    """The declared parameters of every built-in shape, in name order of :func:`builtin_names`."""
+    return [table for _, table in _BUILDERS.values()]
 
 
 def builtin_names() -> list[str]:
@@ -244,12 +247,5 @@ def builtin_mesh(name: str, params: Mapping[str, Any]) -> trimesh.Trimesh:
     ConfigError
         If a parameter is unknown, missing or has a bad value (the message names it).
     """
-    builder, allowed = _BUILDERS[name]
-    unknown = sorted(set(params) - allowed)
-    if unknown:
-        accepted = ", ".join(map(repr, sorted(allowed))) or "none"
-        raise ConfigError(
-            f"shape {name!r}: unknown parameter {', '.join(map(repr, unknown))} "
-            f"(accepted: {accepted})"
-        )
-    return builder(params)
+    builder, parameters = _BUILDERS[name]
+    return builder(parameters.resolve(params))

@@ -10,13 +10,14 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import MISSING, asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 from scarlet.aggregate import ShapeSpec
 from scarlet.errors import ConfigError
+from scarlet.options import REQUIRED, Option, OptionTable
 
 SIZE_KINDS = ("max_length", "equivalent_diameter")
 ORDERS = ("random", "sequential")
@@ -33,41 +34,6 @@ def _section(doc: Mapping[str, Any], name: str) -> dict[str, Any]:
     if not isinstance(value, Mapping):
         raise ConfigError(f"[{name}] must be a table")
     return dict(value)
-
-
-def _take(table: dict[str, Any], section: str, key: str, default: Any, kind: type | tuple) -> Any:
-    """Pop ``key`` from ``table`` and check its type (ints accepted where floats are)."""
-    if key not in table:
-        return default
-    value = table.pop(key)
-    kinds = kind if isinstance(kind, tuple) else (kind,)
-    if float in kinds and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    ok = isinstance(value, kinds) and not (isinstance(value, bool) and bool not in kinds)
-    if not ok:
-        names = " or ".join(k.__name__ for k in kinds)
-        raise ConfigError(f"[{section}] {key} = {value!r}: expected {names}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ConfigError(f"[{section}] {key} = {value!r}: must be a finite number")
-    return value
-
-
-def _choice(
-    table: dict[str, Any], section: str, key: str, default: str, allowed: Sequence[str]
-) -> str:
-    value = _take(table, section, key, default, str)
-    if value not in allowed:
-        options = ", ".join(repr(a) for a in allowed)
-        raise ConfigError(f"[{section}] {key} = {value!r}: must be one of {options}")
-    return value
-
-
-def _no_leftovers(table: Mapping[str, Any], section: str, known: Sequence[str]) -> None:
-    if table:
-        unknown = ", ".join(sorted(table))
-        raise ConfigError(
-            f"[{section}] unknown field(s): {unknown} (known fields: {', '.join(sorted(known))})"
-        )
 
 
 def _shape_spec(table: Mapping[str, Any], section: str, base_dir: Path) -> ShapeSpec:
@@ -197,11 +163,8 @@ class BuildConfig:
         if not core_table:
             raise ConfigError("[core] is missing: give the core's shape and size")
         core_spec = _shape_spec(core_table, "core", base)
-        size = _take(core_table, "core", "size", None, float)
-        if size is None or not size > 0:
-            raise ConfigError(f"[core] size = {size!r}: give a positive core size")
-        core_kind = _choice(core_table, "core", "kind", "max_length", SIZE_KINDS)
-        core = CoreConfig(core_spec, size, core_kind)
+        core_fields = _declared_fields(CORE, core_table)
+        core = CoreConfig(core_spec, core_fields["size"], core_fields["kind"])
 
         coating_tables = doc.get("coating", [])
         if isinstance(coating_tables, Mapping):
@@ -213,24 +176,9 @@ class BuildConfig:
             section = f"coating {i + 1}"
             if not isinstance(raw, Mapping):
                 raise ConfigError(f"[[coating]] entry {i + 1} must be a table")
-            table = dict(raw)
-            spec = _shape_spec(table, section, base)
-            size_range = table.get("size_range")
-            if size_range is not None:
-                if (
-                    not isinstance(size_range, list)
-                    or len(size_range) != 2
-                    or not all(isinstance(v, int | float) for v in size_range)
-                    or not size_range[0] < size_range[1]
-                ):
-                    raise ConfigError(
-                        f"[{section}] size_range = {size_range!r}: give [lo, hi] with lo < hi"
-                    )
-                size_range = (float(size_range[0]), float(size_range[1]))
-            weight = table.get("weight", 1.0)
-            if not isinstance(weight, int | float) or isinstance(weight, bool) or not weight > 0:
-                raise ConfigError(f"[{section}] weight = {weight!r}: must be a positive number")
-            coating.append(CoatingConfig(spec, size_range, float(weight)))
+            spec = _shape_spec(raw, section, base)
+            fields = _declared_fields(COATING.titled(f"[{section}]"), raw)
+            coating.append(CoatingConfig(spec, fields["size_range"], fields["weight"]))
 
         sizes = _sizes_config(_section(doc, "sizes"), base)
         if (sizes.values or sizes.file) and not coating:
@@ -309,106 +257,170 @@ class BuildConfig:
         return get_backend(self.backend_name).envelope
 
 
-def _sizes_config(table: dict[str, Any], base: Path) -> SizesConfig:
-    s = "sizes"
-    values = table.pop("values", [])
-    if not isinstance(values, list) or not all(
-        isinstance(v, int | float) and not isinstance(v, bool) for v in values
-    ):
-        raise ConfigError(f"[{s}] values must be a list of numbers")
-    bad = [v for v in values if not (math.isfinite(v) and v > 0)]
-    if bad:
-        raise ConfigError(f"[{s}] values: sizes must be positive and finite (got {bad[:5]})")
-    file = _take(table, s, "file", None, str)
-    if file is not None:
-        path = Path(file).expanduser()
-        path = path if path.is_absolute() else base / path
-        if not path.is_file():
-            raise ConfigError(f"[{s}] file = {file!r}: no such file ({path})")
-        file = str(path.resolve())
-    if file and values:
-        raise ConfigError(f"[{s}] give either values or file, not both")
-    column = _take(table, s, "column", None, str)
-    replicate = _take(table, s, "replicate", 1, int)
-    if replicate < 1:
-        raise ConfigError(f"[{s}] replicate = {replicate}: must be at least 1")
-    lo = _take(table, s, "min", None, float)
-    hi = _take(table, s, "max", None, float)
-    if lo is not None and hi is not None and not lo < hi:
-        raise ConfigError(f"[{s}] min = {lo} must be below max = {hi}")
-    kind = _choice(table, s, "kind", "max_length", SIZE_KINDS)
-    order = _choice(table, s, "order", "random", ORDERS)
-    _no_leftovers(table, s, [f.name for f in SizesConfig.__dataclass_fields__.values()])
-    return SizesConfig(
-        tuple(float(v) for v in values), file, column, replicate, lo, hi, kind, order
+def _declared(cls: type, name: str, kind: type, doc: str, **facts: Any) -> Option:
+    """The declaration of field ``name`` of config dataclass ``cls`` (default from it)."""
+    default = cls.__dataclass_fields__[name].default
+    if default is MISSING:
+        default = REQUIRED
+    return Option(name, kind, default, doc, **facts)
+
+
+def _positive_sizes(values: list) -> tuple[float, ...] | None:
+    ok = all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+        for v in values
     )
+    return tuple(float(v) for v in values) if ok else None
+
+
+def _unit_vector(values: list) -> tuple[float, float, float] | None:
+    if len(values) != 3 or not all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in values
+    ):
+        return None
+    norm = math.hypot(*values)
+    return tuple(float(v) / norm for v in values) if norm > 0 else None  # type: ignore[return-value]
+
+
+def _size_range(values: list) -> tuple[float, float] | None:
+    if (
+        len(values) != 2
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+        or not values[0] < values[1]
+    ):
+        return None
+    return float(values[0]), float(values[1])
+
+
+_SIZE_KIND_DOC = "what the size measures: the maximum length or the volume-equivalent diameter"
+
+#: The declared fields of every config table (the README's config reference is made
+#: from these: ``python -m scarlet.reference``).
+CORE = OptionTable(
+    "[core]",
+    (
+        Option("shape", str, REQUIRED, "a built-in shape name or a mesh file path"),
+        _declared(CoreConfig, "size", float, "size of the core", unit="length unit",
+                  low=0.0, low_open=True, rule="give a positive core size"),
+        _declared(CoreConfig, "kind", str, _SIZE_KIND_DOC, choices=SIZE_KINDS),
+    ),
+    "The core particle; other keys are parameters of its shape (e.g. `subdivisions`).",
+)  # fmt: skip
+COATING = OptionTable(
+    "[[coating]]",
+    (
+        Option("shape", str, REQUIRED, "a built-in shape name or a mesh file path"),
+        _declared(CoatingConfig, "size_range", list, "use this shape only for sizes in [lo, hi)",
+                  unit="length unit", convert=_size_range, rule="give [lo, hi] with lo < hi"),
+        _declared(CoatingConfig, "weight", float, "relative frequency among shapes that fit",
+                  low=0.0, low_open=True, rule="must be a positive number"),
+    ),
+    "One coating shape (repeatable); other keys are parameters of its shape.",
+)  # fmt: skip
+SIZES = OptionTable(
+    "[sizes]",
+    (
+        _declared(SizesConfig, "values", list, "explicit list of coating sizes",
+                  unit="length unit", convert=_positive_sizes,
+                  rule="must be a list of positive, finite sizes"),
+        _declared(SizesConfig, "file", str, "size table (CSV: a size column, optional counts)"),
+        _declared(SizesConfig, "column", str, "size column of the table (default: the first)"),
+        _declared(SizesConfig, "replicate", int, "use every size this many times", low=1),
+        _declared(SizesConfig, "min", float, "drop sizes below", unit="length unit"),
+        _declared(SizesConfig, "max", float, "drop sizes above", unit="length unit"),
+        _declared(SizesConfig, "kind", str, _SIZE_KIND_DOC, choices=SIZE_KINDS),
+        _declared(SizesConfig, "order", str, "collide in random order or as listed",
+                  choices=ORDERS),
+    ),
+    "The coating particles' sizes: `values` or `file`.",
+)  # fmt: skip
+PLACEMENT = OptionTable(
+    "[placement]",
+    (
+        _declared(PlacementConfig, "backend", str, "collision backend (see `scarlet backends`)"),
+        _declared(PlacementConfig, "cone_aperture_deg", float, "cone half-angle Ω", unit="deg",
+                  low=0.0, high=180.0, rule="Ω must be between 0 and 180 degrees"),
+        _declared(PlacementConfig, "n_rays", int, "rays per cone N_r", low=1),
+        _declared(PlacementConfig, "n_orientations", int, "orientations per ray N_o", low=1),
+        _declared(PlacementConfig, "seed", int, "random seed (same seed, same aggregate)",
+                  low=0, rule="must be a non-negative integer"),
+        _declared(PlacementConfig, "orientation", str,
+                  "particle orientations: uniform on SO(3) or the paper's Euler angles",
+                  choices=ORIENTATIONS),
+        _declared(PlacementConfig, "apex", str, "cone apex: core centre or a random member",
+                  choices=APEXES),
+        _declared(PlacementConfig, "select", str,
+                  "winning candidate: closest to the aggregate's or the core's centre",
+                  choices=SELECTIONS),
+        _declared(PlacementConfig, "direction", list, "fixed cone axis [x, y, z] (default: random)",
+                  convert=_unit_vector, rule="give a non-zero vector [x, y, z]"),
+        _declared(PlacementConfig, "contact_tolerance", float, "largest gap counted as contact",
+                  unit="fraction of size", low=0.0, high=0.1, low_open=True, high_open=True,
+                  rule="must be in (0, 0.1) (a fraction of size)"),
+        _declared(PlacementConfig, "envelope", str,
+                  "porosity envelope: 'auto', 'mesh' or a backend name"),
+        _declared(PlacementConfig, "max_attempts", int, "cones tried before giving up", low=1),
+    ),
+    "The placement algorithm (SPEC §3).",
+)  # fmt: skip
+MATERIAL = OptionTable(
+    "[material]",
+    (
+        _declared(MaterialConfig, "density", float, "particle density ρ_p", unit="kg/m³",
+                  low=0.0, low_open=True, rule="must be positive (kg/m³)"),
+        _declared(MaterialConfig, "length_unit", float, "metres per length unit of the sizes",
+                  unit="m", low=0.0, low_open=True, rule="must be positive (metres per unit)"),
+    ),
+    "Material and units (for mass and density).",
+)  # fmt: skip
+OUTPUT = OptionTable(
+    "[output]",
+    (
+        _declared(OutputConfig, "pictures", bool, "write the PNG pictures"),
+        _declared(OutputConfig, "checkpoint_seconds", float, "save a checkpoint this often",
+                  unit="s", low=0.0, rule="must be ≥ 0"),
+    ),
+    "What to write besides the standard files.",
+)  # fmt: skip
+#: Every config table, in documentation order.
+TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT)
+
+
+def _declared_fields(declared: OptionTable, table: Mapping[str, Any]) -> dict[str, Any]:
+    """The declared fields of a shape table (its other keys are shape parameters)."""
+    return declared.resolve({k: v for k, v in table.items() if k in declared})
+
+
+def _resolve_path(value: str, base: Path) -> Path:
+    path = Path(value).expanduser()
+    return path if path.is_absolute() else base / path
+
+
+def _sizes_config(table: dict[str, Any], base: Path) -> SizesConfig:
+    fields = SIZES.resolve(table)
+    if fields["file"] is not None:
+        path = _resolve_path(fields["file"], base)
+        if not path.is_file():
+            raise ConfigError(f"[sizes] file = {fields['file']!r}: no such file ({path})")
+        fields["file"] = str(path.resolve())
+    if fields["file"] and fields["values"]:
+        raise ConfigError("[sizes] give either values or file, not both")
+    lo, hi = fields["min"], fields["max"]
+    if lo is not None and hi is not None and not lo < hi:
+        raise ConfigError(f"[sizes] min = {lo} must be below max = {hi}")
+    return SizesConfig(**fields)
 
 
 def _placement_config(table: dict[str, Any]) -> PlacementConfig:
-    s = "placement"
-    d = PlacementConfig()
-    backend = _take(table, s, "backend", d.backend, str)
-    cone = _take(table, s, "cone_aperture_deg", d.cone_aperture_deg, float)
-    if not 0.0 <= cone <= 180.0:
-        raise ConfigError(f"[{s}] cone_aperture_deg = {cone}: Ω must be between 0 and 180 degrees")
-    n_rays = _take(table, s, "n_rays", d.n_rays, int)
-    n_orient = _take(table, s, "n_orientations", d.n_orientations, int)
-    for key, value in (("n_rays", n_rays), ("n_orientations", n_orient)):
-        if value < 1:
-            raise ConfigError(f"[{s}] {key} = {value}: must be at least 1")
-    seed = _take(table, s, "seed", d.seed, int)
-    if seed < 0:
-        raise ConfigError(f"[{s}] seed = {seed}: must be a non-negative integer")
-    orientation = _choice(table, s, "orientation", d.orientation, ORIENTATIONS)
-    apex = _choice(table, s, "apex", d.apex, APEXES)
-    select = _choice(table, s, "select", d.select, SELECTIONS)
-    direction = table.pop("direction", None)
-    if direction is not None:
-        if (
-            not isinstance(direction, list)
-            or len(direction) != 3
-            or not all(isinstance(v, int | float) and math.isfinite(v) for v in direction)
-            or math.hypot(*direction) == 0
-        ):
-            raise ConfigError(f"[{s}] direction = {direction!r}: give a non-zero vector [x, y, z]")
-        norm = math.hypot(*direction)
-        direction = tuple(float(v) / norm for v in direction)
-    tolerance = _take(table, s, "contact_tolerance", d.contact_tolerance, float)
-    if not 0 < tolerance < 0.1:
-        raise ConfigError(
-            f"[{s}] contact_tolerance = {tolerance}: must be in (0, 0.1) (a fraction of size)"
-        )
-    envelope = _take(table, s, "envelope", d.envelope, str)
-    attempts = _take(table, s, "max_attempts", d.max_attempts, int)
-    if attempts < 1:
-        raise ConfigError(f"[{s}] max_attempts = {attempts}: must be at least 1")
-    _no_leftovers(table, s, list(PlacementConfig.__dataclass_fields__))
-    return PlacementConfig(
-        backend, cone, n_rays, n_orient, seed, orientation, apex, select, direction,
-        tolerance, envelope, attempts,
-    )  # fmt: skip
+    return PlacementConfig(**PLACEMENT.resolve(table))
 
 
 def _material_config(table: dict[str, Any]) -> MaterialConfig:
-    s = "material"
-    density = _take(table, s, "density", MaterialConfig.density, float)
-    unit = _take(table, s, "length_unit", MaterialConfig.length_unit, float)
-    if not density > 0:
-        raise ConfigError(f"[{s}] density = {density}: must be positive (kg/m³)")
-    if not unit > 0:
-        raise ConfigError(f"[{s}] length_unit = {unit}: must be positive (metres per unit)")
-    _no_leftovers(table, s, ["density", "length_unit"])
-    return MaterialConfig(density, unit)
+    return MaterialConfig(**MATERIAL.resolve(table))
 
 
 def _output_config(table: dict[str, Any]) -> OutputConfig:
-    s = "output"
-    pictures = _take(table, s, "pictures", True, bool)
-    every = _take(table, s, "checkpoint_seconds", OutputConfig.checkpoint_seconds, float)
-    if not every >= 0:
-        raise ConfigError(f"[{s}] checkpoint_seconds = {every}: must be ≥ 0")
-    _no_leftovers(table, s, ["pictures", "checkpoint_seconds"])
-    return OutputConfig(pictures, every)
+    return OutputConfig(**OUTPUT.resolve(table))
 
 
 def read_document(path: str | Path) -> dict[str, Any]:

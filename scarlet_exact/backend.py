@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from scarlet.aggregate import Aggregate, ShapeSpec
-from scarlet.backend import Backend
+from scarlet.backend import Backend, CliFlag
 from scarlet.cache import ArrayCache
-from scarlet.errors import ConfigError
+from scarlet.options import Option, OptionTable
 from scarlet.shapes import Shape
 from scarlet_exact.body import ExactBody
 from scarlet_exact.decompose import convex_parts
@@ -30,59 +30,42 @@ __all__ = ["ExactBackend", "ExactBody", "ExactScene"]
 class ExactBackend(Backend):
     """Exact geometry: CoACD convex parts (or the mesh), FCL contact, printable union.
 
-    Options (``[exact]`` in the config)
-    -----------------------------------
-    decomposition
-        ``"coacd"`` (convex parts; default) or ``"none"`` (the triangle mesh as an FCL
-        BVH: exactly the mesh, slower; for validation).
-    threshold
-        CoACD concavity threshold in [0.01, 1] (default 0.05); smaller gives more parts
-        that fit the mesh more closely.
-    max_parts
-        Cap on the number of convex parts per shape (-1: no cap).
-    seed
-        CoACD's random seed (same seed, same parts).
-    bond
-        Diameter of the neck printed at every contact, as a fraction of the smaller
-        particle's maximum length (default 0.01; 0 leaves touching parts unjoined).
-    decimate
-        Target triangle count per particle mesh for the printable STL (0: keep all).
+    Options: the ``[exact]`` config table, declared in :attr:`option_table` (``scarlet
+    backends`` lists them). ``decomposition = "none"`` uses the triangle mesh itself as
+    an FCL BVH: exactly the mesh, slower; for validation. A smaller CoACD ``threshold``
+    gives more parts that fit the mesh more closely; the same ``seed`` gives the same
+    parts.
     """
 
     name: ClassVar[str] = "exact"
     envelope: ClassVar[str] = "mesh"
-    defaults: ClassVar[Mapping[str, Any]] = {
-        "decomposition": "coacd",
-        "threshold": 0.05,
-        "max_parts": -1,
-        "seed": 0,
-        "bond": 0.01,
-        "decimate": 0,
-    }
-    choices: ClassVar[Mapping[str, tuple[str, ...]]] = {"decomposition": ("coacd", "none")}
+    option_table: ClassVar[OptionTable] = OptionTable(
+        "[exact]",
+        (
+            Option("decomposition", str, "coacd", "convex parts by CoACD, or the mesh as an "
+                   "FCL BVH", choices=("coacd", "none")),
+            Option("threshold", float, 0.05, "CoACD concavity threshold (smaller: more parts)",
+                   low=0.01, high=1.0),
+            Option("max_parts", int, -1, "cap on convex parts per shape (-1: no cap)", low=1,
+                   also=(-1,), rule="must be -1 (no cap) or at least 1"),
+            Option("seed", int, 0, "CoACD's random seed (same seed, same parts)", low=0,
+                   rule="must be a non-negative integer"),
+            Option("bond", float, 0.01, "diameter of the neck printed at every contact (0: "
+                   "touching parts stay unjoined)", unit="fraction of the smaller particle's "
+                   "length", low=0.0, high=1.0, high_open=True,
+                   rule="must be in [0, 1) (0: no bonding necks)"),
+            Option("decimate", int, 0, "target triangles per particle mesh for the printable "
+                   "STL (0: keep all)", low=4, also=(0,),
+                   rule="must be 0 (off) or a target of at least 4 triangles per particle"),
+        ),
+        "The exact-geometry backend (convex parts, FCL contact, printable union).",
+        noun="option",
+    )  # fmt: skip
 
     @classmethod
-    def check_options(cls, options: dict[str, Any]) -> None:
-        """Range checks: threshold in [0.01, 1], max_parts -1 or ≥ 1, seed ≥ 0,
-        bond in [0, 1), decimate 0 or ≥ 4."""
-        checks = [
-            ("threshold", 0.01 <= options["threshold"] <= 1.0, "must be in [0.01, 1]"),
-            (
-                "max_parts",
-                options["max_parts"] == -1 or options["max_parts"] >= 1,
-                "must be -1 (no cap) or at least 1",
-            ),
-            ("seed", options["seed"] >= 0, "must be a non-negative integer"),
-            ("bond", 0.0 <= options["bond"] < 1.0, "must be in [0, 1) (0: no bonding necks)"),
-            (
-                "decimate",
-                options["decimate"] == 0 or options["decimate"] >= 4,
-                "must be 0 (off) or a target of at least 4 triangles per particle",
-            ),
-        ]
-        for key, ok, rule in checks:
-            if not ok:
-                raise ConfigError(f"[{cls.name}] {key} = {options[key]!r}: {rule}")
+    def cli_flags(cls) -> tuple[CliFlag, ...]:
+        """``--bond`` (build and export) and ``--decimate`` (export)."""
+        return (CliFlag("--bond", "bond"), CliFlag("--decimate", "decimate", ("export",)))
 
     def prepare(self, shape: Shape) -> ExactBody:
         """Decompose ``shape`` into convex parts (cached), or keep its mesh."""

@@ -23,6 +23,7 @@ from scarlet import atomic
 from scarlet.backend import Backend, Contact, Scene
 from scarlet.cache import ArrayCache
 from scarlet.errors import ConfigError
+from scarlet.options import Option, OptionTable
 from scarlet_spheres.contact import (
     ClusterBounds,
     MovingSpheres,
@@ -208,68 +209,47 @@ class SphereScene(Scene):
 class SphereBackend(Backend):
     """The paper's sphere-composite method.
 
-    Options (the ``[spheres]`` config table):
-
-    ``n_spheres`` (int, 300)
-        N_sp, spheres packed per shape (the paper's runs used 300). Fewer are packed
-        when the solid fills up first: a sphere is represented by its inscribed sphere.
-    ``n_candidates`` (int, 10)
-        Random candidate points tried per sphere, the largest kept. The paper's runs
-        passed ``N_iter_max_per_sphere = 10`` (its loop then evaluates 11 candidates).
-    ``outer_only`` (bool, false)
-        Keep only the outer layer of each packing (the paper's O_ext, off in its runs):
-        see :func:`scarlet_spheres.packing.outer_layer` for the criterion.
-    ``radius_rule`` ("surface" | "vertex", "surface")
-        Sphere radius = distance to the mesh surface, or to the nearest mesh vertex (the
-        paper's rule: spheres can poke through large faces).
-    ``contact`` ("analytic" | "stepping", "analytic")
-        Exact time of impact, or the paper's stepping search.
-    ``step`` (float, 0.05)
-        δ, the coarse inward step of the stepping search, as a fraction of the particle
-        size; the n-th step moves n·δ·size (the paper's ``delta``).
-    ``fine_step`` (float, 0.0005)
-        δ₂, the fine outward step (the paper's ``delta_2``); the m-th step moves m·δ₂·size.
-    ``envelope_points_per_sphere`` (int, 768)
-        Points per sphere of the "spheres" porosity envelope (see
-        :func:`envelope_directions`).
+    Options: the ``[spheres]`` config table, declared in :attr:`option_table` (``scarlet
+    backends`` lists them). The paper's runs used N_sp = 300 and passed
+    ``N_iter_max_per_sphere = 10`` (its loop then evaluates 11 candidates); the outer
+    layer criterion of ``outer_only`` is :func:`scarlet_spheres.packing.outer_layer`; the
+    stepping search's n-th coarse step moves n·δ·size and its m-th fine step m·δ₂·size.
     """
 
     name: ClassVar[str] = "spheres"
     envelope: ClassVar[str] = "spheres"
-    defaults: ClassVar[Mapping[str, Any]] = {
-        "n_spheres": 300,
-        "n_candidates": 10,
-        "outer_only": False,
-        "radius_rule": "surface",
-        "contact": "analytic",
-        "step": 0.05,
-        "fine_step": 0.0005,
-        "envelope_points_per_sphere": 768,
-    }
-    choices: ClassVar[Mapping[str, tuple[str, ...]]] = {
-        "radius_rule": ("surface", "vertex"),
-        "contact": ("analytic", "stepping"),
-    }
+    option_table: ClassVar[OptionTable] = OptionTable(
+        "[spheres]",
+        (
+            Option("n_spheres", int, 300, "N_sp, spheres packed per shape (fewer if the solid "
+                   "fills up first)", low=1, high=1_000_000, rule="must be an integer in "
+                   "[1, 1000000]"),
+            Option("n_candidates", int, 10, "random candidate points per sphere, largest kept",
+                   low=1, high=10_000, rule="must be an integer in [1, 10000]"),
+            Option("outer_only", bool, False, "keep only the outer layer of each packing "
+                   "(the paper's O_ext)"),
+            Option("radius_rule", str, "surface", "sphere radius: distance to the mesh surface "
+                   "or to the nearest vertex (the paper's rule)", choices=("surface", "vertex")),
+            Option("contact", str, "analytic", "exact time of impact, or the paper's stepping "
+                   "search", choices=("analytic", "stepping")),
+            Option("step", float, 0.05, "δ, coarse inward step of the stepping search",
+                   unit="fraction of size", low=0.0, high=1.0, low_open=True,
+                   rule="must be in (0, 1] (a fraction of the particle size)"),
+            Option("fine_step", float, 0.0005, "δ₂, fine outward step of the stepping search "
+                   "(at most step)", unit="fraction of size", low=0.0, high=1.0, low_open=True),
+            Option("envelope_points_per_sphere", int, 768, "points per sphere of the "
+                   "'spheres' porosity envelope", low=8, high=100_000,
+                   rule="must be an integer in [8, 100000]"),
+        ),
+        "The sphere-composite backend (SCARLET-1.0's method).",
+        noun="option",
+    )  # fmt: skip
 
     @classmethod
     def check_options(cls, options: dict[str, Any]) -> None:
-        """Range checks: positive counts, 0 < fine_step ≤ step ≤ 1."""
-        limits = {
-            "n_spheres": (1, 1_000_000),
-            "n_candidates": (1, 10_000),
-            "envelope_points_per_sphere": (8, 100_000),
-        }
-        for key, (low, high) in limits.items():
-            if not low <= options[key] <= high:
-                raise ConfigError(
-                    f"[spheres] {key} = {options[key]}: must be an integer in [{low}, {high}]"
-                )
+        """fine_step ≤ step."""
         step, fine = options["step"], options["fine_step"]
-        if not 0.0 < step <= 1.0:
-            raise ConfigError(
-                f"[spheres] step = {step}: must be in (0, 1] (a fraction of the particle size)"
-            )
-        if not 0.0 < fine <= step:
+        if not fine <= step:
             raise ConfigError(f"[spheres] fine_step = {fine}: must be in (0, step = {step}]")
 
     @cached_property

@@ -72,18 +72,20 @@ def invariant_rows(
         )
         if not done:
             continue
-        rows.append(
-            Row(
-                f"{name}: no interpenetration ({backend} geometry)",
-                backend,
-                "-",
-                where,
-                0.0,
-                float(sum(r.overlapping_pairs for r in done)),
-                0.0,
-                source="pairs found",
+        checked = [r for r in done if r.overlapping_pairs >= 0]  # -1: scene cannot tell
+        if checked:
+            rows.append(
+                Row(
+                    f"{name}: no interpenetration ({backend} geometry)",
+                    backend,
+                    "-",
+                    where,
+                    0.0,
+                    float(sum(r.overlapping_pairs for r in checked)),
+                    0.0,
+                    source="pairs found",
+                )
             )
-        )
         rows.append(
             Row(
                 f"{name}: every arrival touches an earlier body",

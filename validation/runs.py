@@ -27,6 +27,7 @@ import numpy as np
 
 from scarlet import atomic
 from scarlet.aggregate import Aggregate
+from scarlet.backend import supports_overlapping
 from scarlet.build import BuildResult, grow
 from scarlet.config import BuildConfig, apply_overrides
 from scarlet.envelope import EnvelopePoints
@@ -193,7 +194,8 @@ class RunRecord:
         Coating particles that recorded no contact (hit-and-stick forbids any).
     overlapping_pairs
         Pairs of bodies the backend's own geometry finds interpenetrating, on a replay
-        of the aggregate into a fresh scene (must be 0).
+        of the aggregate into a fresh scene (must be 0; -1 when the backend's scene does
+        not implement the optional :meth:`~scarlet.backend.Scene.overlapping`).
     overlap_volume, solid_volume
         Volume in which the placed meshes interpenetrate (NaN if not measured), and
         ΣV_int.
@@ -246,9 +248,12 @@ def overlapping_pairs(config: BuildConfig, result: BuildResult) -> int:
     """Replay an aggregate into a fresh scene of its backend; count interpenetrating pairs.
 
     Each body is checked against all bodies placed before it with the scene's own
-    :meth:`~scarlet.backend.Scene.overlapping`, so every pair is tested once.
+    :meth:`~scarlet.backend.Scene.overlapping`, so every pair is tested once. Returns -1
+    when the scene does not implement that optional method.
     """
     scene = result.backend.new_scene()
+    if not supports_overlapping(scene):
+        return -1
     pairs = 0
     for index, placement in enumerate(result.aggregate.placements):
         body = result.bodies[placement.shape]
