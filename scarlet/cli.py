@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from scarlet.backend_flags import add_backend_flags, backend_flag_values
 from scarlet.errors import ScarletError
 
 #: Registered subcommands: name -> (configure parser, run). Other modules add theirs.
@@ -51,7 +52,7 @@ def _configure_build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--orientations", type=int, help="orientations per ray N_o")
     p.add_argument("--seed", type=int, help="random seed")
     p.add_argument("--envelope", help="porosity envelope: auto, mesh, or a backend name")
-    p.add_argument("--bond", type=float, help="exact backend: bonding neck size (exact.bond)")
+    add_backend_flags(p, "build")
     p.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="override any config field, e.g. --set spheres.n_spheres=100 (repeatable)",
@@ -69,7 +70,7 @@ def _build_overrides(args: argparse.Namespace) -> dict[str, Any]:
         "placement.n_orientations": args.orientations,
         "placement.seed": args.seed,
         "placement.envelope": args.envelope,
-        "exact.bond": args.bond,
+        **backend_flag_values(args),
     }
     overrides = {k: v for k, v in flags.items() if v is not None}
     overrides.update(_key_values(args.set, "--set"))
@@ -237,10 +238,7 @@ def _configure_export(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--out", type=Path, help="folder for the exported files (default: FOLDER/export-BACKEND)"
     )
-    p.add_argument("--bond", type=float, help="exact backend: bonding neck size")
-    p.add_argument(
-        "--decimate", type=int, help="exact backend: triangles per particle before union"
-    )
+    add_backend_flags(p, "export")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="backend option")
 
 
@@ -248,10 +246,12 @@ def _run_export(args: argparse.Namespace) -> int:
     from scarlet.evaluate import export_folder
 
     options = _key_values(args.set, "--set")
-    if args.bond is not None:
-        options["bond"] = args.bond
-    if args.decimate is not None:
-        options["decimate"] = args.decimate
+    for dotted, value in backend_flag_values(args).items():
+        backend, _, option = dotted.partition(".")
+        if backend != args.backend:
+            raise ScarletError(f"{dotted} is an option of the {backend} backend, not of "
+                               f"--backend {args.backend}")  # fmt: skip
+        options[option] = value
     out = args.out or args.folder / f"export-{args.backend}"
     report = export_folder(args.folder, args.backend, options, out)
     print(_format_report(report))
@@ -271,8 +271,12 @@ def _run_backends(args: argparse.Namespace) -> int:
         cls = get_backend(name)
         doc = (cls.__doc__ or "").strip().splitlines()
         print(f"{name}: {doc[0] if doc else ''}")
-        for key, value in cls.defaults.items():
-            print(f"    {key} = {value!r}")
+        print(f"  options ([{name}] in the config, --set {name}.OPTION=VALUE):")
+        for option in cls.option_table:
+            print(f"    {option.summary()}")
+        flags = ", ".join(f"{f.flag} ({'/'.join(f.commands)})" for f in cls.cli_flags())
+        if flags:
+            print(f"  flags: {flags}")
     return 0
 
 

@@ -322,7 +322,7 @@ SIZES = OptionTable(
     (
         _declared(SizesConfig, "values", list, "explicit list of coating sizes",
                   unit="length unit", convert=_positive_sizes,
-                  rule="must be a list of positive, finite sizes"),
+                  rule="sizes must be positive and finite"),
         _declared(SizesConfig, "file", str, "size table (CSV: a size column, optional counts)"),
         _declared(SizesConfig, "column", str, "size column of the table (default: the first)"),
         _declared(SizesConfig, "replicate", int, "use every size this many times", low=1),

@@ -86,7 +86,7 @@ class Option:
     def bounds_text(self) -> str:
         """The accepted values in words, e.g. ``"in (0, 1]"`` or ``"at least 1"``."""
         if self.choices:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
+            return "one of " + ", ".join(toml_value(c) for c in self.choices)
         if self.low is not None and self.high is not None:
             left, right = "(" if self.low_open else "[", ")" if self.high_open else "]"
             text = f"in {left}{_number(self.low)}, {_number(self.high)}{right}"
@@ -149,7 +149,22 @@ class Option:
             facts.append(self.bounds_text())
         if self.unit:
             facts.append(self.unit)
-        return f"{self.name} = {self.default!r}  ({'; '.join(facts)}) {self.doc}"
+        return f"{self.name} = {toml_value(self.default)}  ({'; '.join(facts)}) {self.doc}"
+
+
+def toml_value(value: Any) -> str:
+    """A value as it is written in a TOML config (``true``, ``"mesh"``, ``[1, 2]``)."""
+    if value is REQUIRED:
+        return "required"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if value is None:
+        return "not set"
+    return repr(value)
 
 
 def _number(value: float) -> str:
@@ -281,14 +296,17 @@ def markdown_reference(tables: Iterable[OptionTable]) -> str:
         lines = [f"#### `{table.title}`", ""]
         if table.doc:
             lines += [table.doc, ""]
+        if not table.options:
+            blocks.append("\n".join([*lines, f"No {table.noun}s."]))
+            continue
         lines += [
             f"| {table.noun} | type | default | accepted | unit | meaning |",
             "|---|---|---|---|---|---|",
         ]
         for option in table.options:
-            default = "—" if option.default is None else f"`{option.default!r}`"
-            if option.required:
-                default = "required"
+            default = toml_value(option.default)
+            if option.default is not None and not option.required:
+                default = f"`{default}`"
             accepted = option.bounds_text().replace("|", "\\|")
             lines.append(
                 f"| `{option.name}` | {_KIND_NAMES.get(option.kind, option.kind)} | {default} "
