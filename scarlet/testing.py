@@ -35,6 +35,7 @@ import numpy as np
 
 from scarlet.aggregate import Placement, ShapeSpec
 from scarlet.backend import Backend, Contact, Scene, supports_overlapping
+from scarlet.errors import BackendError
 from scarlet.options import Option, OptionTable
 from scarlet.shapes import Shape, load_shape
 
@@ -80,7 +81,7 @@ class BallScene(Scene):
         b = offset @ direction
         c = np.einsum("ij,ij->i", offset, offset) - reach**2
         if np.any(c < -(tolerance**2)):
-            raise ValueError("the moving body overlaps the scene at its start")
+            raise BackendError("the moving body overlaps the aggregate at its start")
         disc = b**2 - c
         hit = disc >= 0
         travel = np.where(hit, -b - np.sqrt(np.where(hit, disc, 0.0)), np.inf)
