@@ -22,24 +22,24 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 import time
-import uuid
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from scarlet import atomic
 from scarlet.errors import ConfigError, ScarletError
-from scarlet.sweep_report import RESULTS_NAME, write_plots, write_results
-from scarlet.sweep_run import (
-    RUN_RECORD,
-    check_folder,
-    dask_client,
-    execute_run,
+from scarlet.runner import (
+    add_overwrite_flag,
+    add_runner_flags,
+    check_workers,
     folder_lock,
-    is_complete,
+    run_tasks,
 )
+from scarlet.sweep_report import RESULTS_NAME, write_plots, write_results
+from scarlet.sweep_run import RUN_RECORD, check_folder, execute_run, is_complete
 from scarlet.sweep_spec import RunPlan, SweepSpec, load_sweep
 
 RUNS_DIR = "runs"
@@ -105,8 +105,13 @@ def run_sweep(
     progress: bool = False,
     plots: bool = True,
     cache_root: str | Path | bool | None = None,
+    overwrite: bool = False,
 ) -> list[dict[str, Any]]:
     """Run every run of a sweep that is not complete yet, and report them all.
+
+    This is the Python entry point of ``scarlet sweep`` (and of any command that runs a
+    sweep, such as a fit): it plans the runs, skips the complete ones, resumes the
+    interrupted ones and builds the rest on :func:`scarlet.runner.run_tasks`.
 
     Parameters
     ----------
@@ -127,6 +132,9 @@ def run_sweep(
         Write the summary plots at the end.
     cache_root
         Preprocessing cache root passed to every build (``None``: the default cache).
+    overwrite
+        Start over: remove the runs, results and plan of an earlier sweep in ``out_dir``
+        first (by default they are resumed).
 
     Returns
     -------
@@ -143,13 +151,7 @@ def run_sweep(
         If ``out_dir`` holds runs made with other settings, or another sweep is running
         in it, or the scheduler cannot be reached.
     """
-    if scheduler is not None and n_workers is not None:
-        raise ScarletError(
-            "--workers sets the size of the local cluster; an existing cluster "
-            f"({scheduler}) has the workers it was started with"
-        )
-    if n_workers is not None and n_workers < 1:
-        raise ScarletError(f"--workers {n_workers}: give at least 1 worker process")
+    check_workers(scheduler, n_workers)
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
     out = Path(out_dir).resolve()
     if out.exists() and not out.is_dir():
@@ -163,6 +165,8 @@ def run_sweep(
             f"({first.describe(spec.keys, spec.keys)}): {invalid[first.index]}"
         )
     with folder_lock(out):
+        if overwrite:
+            _remove_earlier_sweep(out)
         atomic.write_json(out / PLAN_NAME, _plan_document(spec, runs, invalid))
         rows: dict[str, dict[str, Any]] = {}
         planned = []
@@ -229,6 +233,15 @@ def _record(spec: SweepSpec, run: RunPlan) -> dict[str, Any]:
     }
 
 
+def _remove_earlier_sweep(out: Path) -> None:
+    """Delete what an earlier sweep wrote into ``out`` (runs, results, plan, plots)."""
+    shutil.rmtree(out / RUNS_DIR, ignore_errors=True)
+    for name in (RESULTS_NAME, PLAN_NAME):
+        (out / name).unlink(missing_ok=True)
+    for plot in out.glob("porosity_vs_*.png"):
+        plot.unlink()
+
+
 def _execute(
     spec: SweepSpec,
     pending: list[tuple[RunPlan, dict[str, Any]]],
@@ -239,45 +252,48 @@ def _execute(
     progress: bool,
     on_result: Callable[[], None],
 ) -> None:
-    """Submit the pending runs to Dask and collect their rows as they finish.
+    """Run the pending runs on :func:`~scarlet.runner.run_tasks`; collect their rows.
 
     ``on_result`` (which rewrites results.csv) is called as runs finish, at most every
     :data:`SAVE_SECONDS`; the caller writes the table once more at the end.
     """
-    from distributed import as_completed
-
     bar = None
-    with dask_client(scheduler, n_workers) as client:
-        tag = uuid.uuid4().hex[:8]
-        futures = {
-            client.submit(execute_run, task, key=f"scarlet-run-{run.name}-{tag}", pure=False): run
-            for run, task in pending
-        }
-        if progress:
-            from tqdm import tqdm
+    if progress:
+        from tqdm import tqdm
 
-            bar = tqdm(total=total, initial=total - len(pending), unit="run", desc="runs",
-                       file=sys.stderr, dynamic_ncols=True)  # fmt: skip
-        failed = 0
-        saved = time.monotonic()
-        try:
-            for future in as_completed(futures):
-                run = futures[future]
-                try:
-                    outcome = future.result()
-                except Exception as exc:  # the task itself was lost (e.g. its worker died)
-                    outcome = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-                rows[run.name] = _row(_base_row(spec, run), outcome)
-                failed += outcome["status"] != "ok"
-                if time.monotonic() - saved >= SAVE_SECONDS:
-                    on_result()
-                    saved = time.monotonic()
-                if bar is not None:
-                    bar.set_postfix_str(f"{failed} failed", refresh=False)
-                    bar.update(1)
-        finally:
-            if bar is not None:
-                bar.close()
+        bar = tqdm(total=total, initial=total - len(pending), unit="run", desc="runs",
+                   file=sys.stderr, dynamic_ncols=True)  # fmt: skip
+    failed = 0
+    saved = time.monotonic()
+
+    def finished(index: int, outcome: dict[str, Any]) -> None:
+        nonlocal failed, saved
+        run = pending[index][0]
+        rows[run.name] = _row(_base_row(spec, run), outcome)
+        failed += outcome["status"] != "ok"
+        if time.monotonic() - saved >= SAVE_SECONDS:
+            on_result()
+            saved = time.monotonic()
+        if bar is not None:
+            bar.set_postfix_str(f"{failed} failed", refresh=False)
+            bar.update(1)
+
+    def lost(index: int, exc: BaseException) -> dict[str, Any]:
+        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+
+    try:
+        run_tasks(
+            execute_run,
+            [task for _, task in pending],
+            scheduler=scheduler,
+            n_workers=n_workers,
+            on_result=finished,
+            on_lost=lost,
+            label="run",
+        )
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 # ---------------------------------------------------------------------------- command
@@ -285,12 +301,8 @@ def configure_sweep_parser(p: argparse.ArgumentParser) -> None:
     """Add the arguments of ``scarlet sweep`` to ``p``."""
     p.add_argument("sweep", type=Path, help="sweep file (TOML): base config, grid/runs, seeds")
     p.add_argument("--out", type=Path, required=True, help="output folder of the sweep")
-    p.add_argument(
-        "--scheduler", metavar="ADDRESS",
-        help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786 "
-        "(default: a local cluster with one worker per core)",
-    )  # fmt: skip
-    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster")
+    add_runner_flags(p)
+    add_overwrite_flag(p, "delete the runs and results of an earlier sweep in --out")
     p.add_argument("--no-plots", action="store_true", help="skip the summary plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -305,6 +317,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
             n_workers=args.workers,
             progress=not args.no_progress,
             plots=not args.no_plots,
+            overwrite=args.overwrite,
         )
     except KeyboardInterrupt:
         print(

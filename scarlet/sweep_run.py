@@ -17,12 +17,9 @@ task that Dask runs twice (e.g. after a worker was lost) does not build twice.
 
 from __future__ import annotations
 
-import contextlib
 import json
-import logging
-import os
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -157,75 +154,3 @@ def _outcome(
         "metrics": numeric_metrics(metrics),
         "built": built,
     }
-
-
-@contextlib.contextmanager
-def dask_client(scheduler: str | None, n_workers: int | None) -> Iterator[Any]:
-    """A ``distributed.Client``: on an embedded LocalCluster, or on ``scheduler``.
-
-    Parameters
-    ----------
-    scheduler
-        Address of a running Dask scheduler (``tcp://HOST:PORT``); ``None`` starts a
-        LocalCluster of ``n_workers`` single-threaded worker processes.
-    n_workers
-        Local worker processes (default: one per core). Only for the embedded cluster.
-
-    Raises
-    ------
-    ScarletError
-        If the scheduler cannot be reached.
-    """
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ScarletError(
-                f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({exc})"
-            ) from None
-        with client:
-            yield client
-        return
-    cluster = LocalCluster(
-        n_workers=n_workers if n_workers is not None else (os.cpu_count() or 1),
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
-    with cluster, Client(cluster) as client:
-        yield client
-
-
-@contextlib.contextmanager
-def folder_lock(folder: Path) -> Iterator[None]:
-    """Hold an exclusive lock on a sweep folder, so two sweeps never share it.
-
-    The lock is an OS file lock (released if the process dies); on systems without
-    ``fcntl`` no lock is taken.
-
-    Raises
-    ------
-    ScarletError
-        If another process holds the lock.
-    """
-    try:
-        import fcntl
-    except ImportError:  # not POSIX: no advisory locks
-        yield
-        return
-    folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / ".sweep.lock", "a+", encoding="utf-8") as handle:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise ScarletError(
-                f"{folder}: another sweep is running in this folder; wait for it to finish "
-                "or use another --out folder"
-            ) from None
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)

@@ -25,8 +25,9 @@ import pytest
 
 from scarlet import atomic
 from scarlet.errors import ConfigError, ScarletError
+from scarlet.runner import folder_lock
 from scarlet.sweep import configure_sweep_parser, run_sweep, run_sweep_command
-from scarlet.sweep_run import check_folder, folder_lock
+from scarlet.sweep_run import check_folder
 from scarlet.sweep_spec import SweepSpec, load_sweep, run_seed
 
 BUILD = """

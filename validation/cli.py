@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from scarlet.errors import ScarletError
+from scarlet.runner import add_overwrite_flag, add_runner_flags, check_workers
 
 
 def configure_validate_parser(p: argparse.ArgumentParser) -> None:
@@ -29,12 +30,7 @@ def configure_validate_parser(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="the reduced set (a few minutes; the analytic cases in full)",
     )
-    p.add_argument(
-        "--jobs",
-        type=int,
-        default=None,
-        help="worker processes for the builds (default: the number of cores)",
-    )
+    add_runner_flags(p)
     p.add_argument(
         "--data",
         type=Path,
@@ -49,29 +45,17 @@ def configure_validate_parser(p: argparse.ArgumentParser) -> None:
         default=None,
         help="run only this case family (repeatable)",
     )
-    _add_fresh(p)
-
-
-def _add_fresh(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--fresh",
-        action="store_true",
-        help="rebuild everything (by default builds finished by an earlier run into the "
-        "same --out folder are reused, so an interrupted run resumes)",
-    )
-
-
-def _check_jobs(jobs: int | None) -> None:
-    if jobs is not None and jobs < 1:
-        raise ScarletError(f"--jobs {jobs}: give at least 1 worker process")
+    add_overwrite_flag(p, "rebuild everything instead of reusing the finished builds in --out")
 
 
 def run_validate_command(args: argparse.Namespace) -> int:
     """Run the suite; exit status 0 when every check passed, 1 otherwise."""
     from validation.suite import run_suite
 
-    _check_jobs(args.jobs)
-    result = run_suite(args.out, args.quick, args.jobs, args.data, args.only, args.fresh)
+    check_workers(args.scheduler, args.workers)
+    result = run_suite(
+        args.out, args.quick, args.workers, args.data, args.only, args.overwrite, args.scheduler
+    )
     for section in result.sections:
         state = "ok" if section.n_failed == 0 else f"{section.n_failed} FAILED"
         if section.n_comparisons:
@@ -104,10 +88,8 @@ def configure_compare_parser(p: argparse.ArgumentParser) -> None:
         help="porosity difference accepted as agreement (default: twice the "
         "standard error of the difference over the repetitions)",
     )
-    p.add_argument(
-        "--jobs", type=int, default=None, help="worker processes (default: the number of cores)"
-    )
-    _add_fresh(p)
+    add_runner_flags(p)
+    add_overwrite_flag(p, "rebuild everything instead of reusing the finished builds in --out")
 
 
 def run_compare_command(args: argparse.Namespace) -> int:
@@ -115,7 +97,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
     invariant (porosity differences between backends are findings, not errors)."""
     from validation.compare import compare_config
 
-    _check_jobs(args.jobs)
+    check_workers(args.scheduler, args.workers)
     if args.repetitions < 1:
         raise ScarletError(f"--repetitions {args.repetitions}: give at least 1")
     if args.tolerance is not None and not args.tolerance >= 0:
@@ -125,8 +107,9 @@ def run_compare_command(args: argparse.Namespace) -> int:
         args.out,
         args.repetitions,
         args.tolerance,
-        args.jobs or os.cpu_count() or 1,
-        args.fresh,
+        args.workers or os.cpu_count() or 1,
+        args.overwrite,
+        args.scheduler,
     )
     porosity, checks = sections
     for row in porosity.rows:

@@ -274,9 +274,10 @@ def compare_study(
     settings: Sequence[Setting] | None = None,
     repetitions: int = 3,
     tolerance: float | None = None,
-    jobs: int = 1,
+    workers: int = 1,
     save_runs: bool = False,
     store: RecordStore | None = None,
+    scheduler: str | None = None,
 ) -> Study:
     """Grow one configuration with every setting and seed; rows, table and band plot.
 
@@ -296,12 +297,14 @@ def compare_study(
         Number of seeds: the document's seed and the next ``repetitions − 1``.
     tolerance
         See :func:`summarise`.
-    jobs
-        Worker processes.
+    workers
+        Local worker processes (ignored with ``scheduler``).
     save_runs
         Write every build's placements, history and metrics.
     store
         Finished builds to reuse and to add to (see :mod:`validation.record_store`).
+    scheduler
+        Address of a Dask scheduler to run the builds on (``None``: local workers).
     """
     out = Path(out_dir)
     specs = study_specs(
@@ -312,7 +315,7 @@ def compare_study(
         seeds_for(document, repetitions),
         save_root=out / "runs" / figure_name.removesuffix(".png") if save_runs else None,
     )
-    records = run_all(specs, jobs, print_progress("compare"), store)
+    records = run_all(specs, workers, print_progress("compare"), store, scheduler)
     return study_from_records(label, records, out, figure_name, tolerance)
 
 
@@ -321,8 +324,9 @@ def compare_config(
     out_dir: str | Path,
     repetitions: int = 3,
     tolerance: float | None = None,
-    jobs: int = 1,
+    workers: int = 1,
     fresh: bool = False,
+    scheduler: str | None = None,
 ) -> tuple[list[Section], Path]:
     """``scarlet compare``: run a user's config with both backends and write the report.
 
@@ -348,9 +352,10 @@ def compare_config(
         "porosity_bands.png",
         repetitions=repetitions,
         tolerance=tolerance,
-        jobs=jobs,
+        workers=workers,
         save_runs=True,
         store=store,
+        scheduler=scheduler,
     )
     rule = (
         f"a fixed tolerance of {tolerance:g}"

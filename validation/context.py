@@ -100,8 +100,10 @@ class Context:
         Quick or full.
     data
         Shared data folder (see :func:`shared_data_dir`).
-    jobs
-        Worker processes for the builds.
+    workers
+        Local worker processes for the builds (ignored with ``scheduler``).
+    scheduler
+        Address of a Dask scheduler to run the builds on, or ``None`` (local workers).
     store
         Finished builds of earlier runs into the same folder (reused), or ``None``.
     built
@@ -112,8 +114,9 @@ class Context:
     out: Path
     profile: Profile
     data: Path
-    jobs: int = 1
+    workers: int = 1
     store: RecordStore | None = None
+    scheduler: str | None = None
     built: dict[str, list[RunRecord]] = field(default_factory=dict)
 
     @property
@@ -127,6 +130,6 @@ class Context:
 
     def run(self, specs: Sequence[RunSpec], section: str) -> list[RunRecord]:
         """Run builds for ``section`` (reusing stored ones) and remember them."""
-        records = run_all(specs, self.jobs, print_progress(section), self.store)
+        records = run_all(specs, self.workers, print_progress(section), self.store, self.scheduler)
         self.built.setdefault(section, []).extend(records)
         return records

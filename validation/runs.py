@@ -6,20 +6,16 @@ measures how much its meshes interpenetrate (manifold3d), replays it through a f
 scene of its own backend to find any interpenetration of the backend's geometry, and
 (optionally) grows it a second time to check that the same seed gives the same
 aggregate. The result is a :class:`RunRecord` of plain numbers, so runs can execute in
-worker processes (:func:`run_all`).
+worker processes or on a Dask cluster (:func:`run_all`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
 import sys
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -34,6 +30,7 @@ from scarlet.envelope import EnvelopePoints
 from scarlet.meshes import placed_meshes
 from scarlet.metrics import evaluate
 from scarlet.output import history_csv
+from scarlet.runner import run_tasks
 
 if TYPE_CHECKING:
     from validation.record_store import RecordStore
@@ -378,68 +375,55 @@ def run_one(spec: RunSpec) -> RunRecord:
     return record
 
 
-@contextlib.contextmanager
-def _single_threaded_children() -> Iterator[None]:
-    """Let worker processes use one thread each (the pool already fills the cores)."""
-    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-    saved = {name: os.environ.get(name) for name in names}
-    for name in names:
-        os.environ.setdefault(name, "1")
-    try:
-        yield
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
-
-
 def run_all(
     specs: Sequence[RunSpec],
-    jobs: int = 1,
+    workers: int = 1,
     progress: RunProgress | None = None,
     store: RecordStore | None = None,
+    scheduler: str | None = None,
 ) -> list[RunRecord]:
-    """Run every spec, in ``jobs`` worker processes (1: in this process); keep the order.
+    """Run every spec on :func:`scarlet.runner.run_tasks`; keep the order.
 
-    With a ``store``, builds it already holds are reused (not rerun, not reported to
-    ``progress``) and every build that finishes is saved to it at once.
+    ``workers`` local worker processes (1: in this process), or the Dask cluster at
+    ``scheduler``. With a ``store``, builds it already holds are reused (not rerun, not
+    reported to ``progress``) and every build that finishes is saved to it at once.
     """
     total = len(specs)
-    records: list[RunRecord | None] = [
-        store.load(spec) if store is not None else None for spec in specs
-    ]
-    todo = [index for index, record in enumerate(records) if record is None]
-    done = total - len(todo)
-    if done and store is not None:
-        print(
-            f"reusing {done} of {total} finished builds from {store.folder}",
-            file=sys.stderr,
-            flush=True,
-        )
+    done = 0
 
-    def finish(index: int, record: RunRecord) -> None:
+    def resumed(reused: int) -> None:
         nonlocal done
-        records[index] = record
-        if store is not None:
-            store.save(specs[index], record)
+        done = reused
+        if reused and store is not None:
+            print(
+                f"reusing {reused} of {total} finished builds from {store.folder}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def finished(index: int, record: RunRecord) -> None:
+        nonlocal done
         done += 1
         if progress is not None:
             progress(done, total, record)
 
-    if jobs <= 1 or len(todo) <= 1:
-        for index in todo:
-            finish(index, run_one(specs[index]))
-        return records  # type: ignore[return-value]
-    with (
-        _single_threaded_children(),
-        ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool,
-    ):
-        futures = {pool.submit(run_one, specs[index]): index for index in todo}
-        for future in as_completed(futures):
-            finish(futures[future], future.result())
-    return records  # type: ignore[return-value]
+    def lost(index: int, exc: BaseException) -> RunRecord:
+        spec = specs[index]
+        record = RunRecord(spec.group, spec.setting_label, spec.setting.backend, spec.seed)
+        record.error = f"{type(exc).__name__}: {exc}"
+        return record
+
+    return run_tasks(
+        run_one,
+        specs,
+        scheduler=scheduler,
+        n_workers=None if scheduler is not None else workers,
+        store=store,
+        on_result=finished,
+        on_lost=lost,
+        on_resume=resumed,
+        label="validation",
+    )
 
 
 def print_progress(label: str) -> RunProgress:

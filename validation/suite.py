@@ -47,10 +47,11 @@ class SuiteResult:
 def run_suite(
     out: str | Path,
     quick: bool = False,
-    jobs: int | None = None,
+    workers: int | None = None,
     data: str | Path | None = None,
     only: Sequence[str] | None = None,
     fresh: bool = False,
+    scheduler: str | None = None,
 ) -> SuiteResult:
     """Run the validation suite and write ``report.md``, ``results.csv`` and the figures.
 
@@ -60,8 +61,8 @@ def run_suite(
         Report folder (created).
     quick
         The reduced set (analytic cases in full, the statistical cases trimmed).
-    jobs
-        Worker processes for the builds (default: the number of cores).
+    workers
+        Local worker processes for the builds (default: the number of cores).
     data
         The shared data folder (default: see :func:`validation.context.shared_data_dir`).
     only
@@ -70,19 +71,24 @@ def run_suite(
     fresh
         Forget the builds an earlier run left in ``out/records`` (by default they are
         reused, so an interrupted run resumes).
+    scheduler
+        Run the builds on the Dask cluster of this scheduler (``tcp://HOST:PORT``)
+        instead of local worker processes.
     """
     started = time.perf_counter()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     profile = QUICK if quick else FULL
     store = RecordStore.of_report(folder, fresh)
-    ctx = Context(folder, profile, shared_data_dir(data), jobs or os.cpu_count() or 1, store)
+    workers = workers or os.cpu_count() or 1
+    ctx = Context(folder, profile, shared_data_dir(data), workers, store, scheduler=scheduler)
     chosen = list(CASES) if not only else [n for n in CASES if n in only]
     sections = [run_case(name, ctx) for name in chosen]
     elapsed = time.perf_counter() - started
     preamble = (
         f"Profile **{profile.name}** (`python -m validation --out DIR"
-        f"{' --quick' if quick else ''}`), {ctx.jobs} worker process(es). "
+        f"{' --quick' if quick else ''}`), "
+        f"{f'Dask cluster {scheduler}' if scheduler else f'{workers} worker process(es)'}. "
         "Every number below is also in `results.csv`."
     )
     built = sum(len(runs) for runs in ctx.built.values())
