@@ -9,7 +9,6 @@ aggregate from this record alone; it is what ``placements.json`` stores.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,7 @@ import numpy as np
 
 from scarlet import atomic
 from scarlet.errors import ScarletError
+from scarlet.json_files import read_json
 
 
 def _freeze(value: Any) -> Any:
@@ -208,10 +208,6 @@ class Aggregate:
         file = Path(path)
         if file.is_dir():
             file = file / "placements.json"
-        try:
-            doc = json.loads(file.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ScarletError(f"{file}: no such placements file") from None
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ScarletError(f"{file}: cannot read placements ({exc})") from None
-        return cls.from_json(doc)
+        if not file.exists():
+            raise ScarletError(f"{file}: no such placements file")
+        return cls.from_json(read_json(file, "placements"))

@@ -44,6 +44,7 @@ from scarlet.backend import Backend, Body, Scene
 from scarlet.config import BuildConfig
 from scarlet.envelope import EnvelopePoints
 from scarlet.errors import ScarletError
+from scarlet.json_files import read_json
 from scarlet.metrics import GrowthMetrics, summary
 from scarlet.registry import get_backend
 from scarlet.sampling import cap_directions, rotations, uniform_direction
@@ -344,11 +345,7 @@ def start(
     grower = Grower(config, cache_root)
     path = Path(checkpoint) if checkpoint is not None else None
     if resume and path is not None and path.is_file():
-        try:
-            doc = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ScarletError(f"{path}: cannot read the checkpoint ({exc})") from None
-        grower.restore(doc, path)
+        grower.restore(read_json(path, "the checkpoint"), path)
     return grower
 
 

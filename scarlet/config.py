@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from scarlet.aggregate import ShapeSpec
-from scarlet.errors import ConfigError
+from scarlet.errors import ConfigError, ShapeError
 from scarlet.options import REQUIRED, Option, OptionTable
 
 SIZE_KINDS = ("max_length", "equivalent_diameter")
@@ -41,18 +41,17 @@ def _shape_spec(table: Mapping[str, Any], section: str, base_dir: Path) -> Shape
     if not isinstance(name, str) or not name:
         raise ConfigError(f"[{section}] shape: give a built-in shape name or a mesh file path")
     params = {k: v for k, v in table.items() if k not in _SHAPE_TABLE_KEYS}
-    from scarlet.shapes import builtin_names
+    from scarlet.builtin_shapes import is_builtin
+    from scarlet.mesh_files import shape_file_stat
+    from scarlet.shapes import shape_path
 
-    if name not in builtin_names():
-        path = Path(name).expanduser()
-        if not path.is_absolute():
-            path = base_dir / path
-        if not path.exists():
-            raise ConfigError(
-                f"[{section}] shape = {name!r}: not a built-in shape "
-                f"({', '.join(builtin_names())}) and no such file ({path})"
-            )
-        name = str(path.resolve())
+    if not is_builtin(name):
+        path = shape_path(ShapeSpec.of(name), base_dir)
+        try:
+            shape_file_stat(path)
+        except ShapeError as exc:
+            raise ConfigError(f"[{section}] shape = {name!r}: {exc}") from None
+        name = str(path)
     return ShapeSpec.of(name, params)
 
 

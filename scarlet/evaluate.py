@@ -6,7 +6,6 @@ holds the config the aggregate was grown with (for the backend options and mater
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -14,7 +13,7 @@ from typing import Any
 from scarlet import atomic
 from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.envelope import EnvelopePoints
-from scarlet.errors import ScarletError
+from scarlet.json_files import read_json
 from scarlet.metrics import evaluate
 from scarlet.registry import available_backends, get_backend
 from scarlet.shapes import Shape, load_shape
@@ -28,10 +27,7 @@ def load_saved(folder: str | Path) -> tuple[Aggregate, dict[str, Any], dict[Shap
     config: dict[str, Any] = {}
     metrics_file = base / "metrics.json"
     if metrics_file.is_file():
-        try:
-            config = json.loads(metrics_file.read_text(encoding="utf-8")).get("config", {})
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ScarletError(f"{metrics_file}: cannot read ({exc})") from None
+        config = read_json(metrics_file, "metrics").get("config", {})
     shapes = {spec: load_shape(spec, base) for spec in aggregate.shapes()}
     return aggregate, config, shapes
 

@@ -8,6 +8,7 @@ the parser becomes a :class:`~scarlet.errors.ShapeError` that names the file.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,28 @@ import trimesh
 from scarlet.errors import ShapeError
 
 MESH_FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".off": "off", ".glb": "glb"}
+
+
+def shape_file_stat(path: Path) -> os.stat_result:
+    """The ``stat`` of a shape file (the one place a shape file's existence is checked).
+
+    Raises
+    ------
+    ShapeError
+        Naming the file if it does not exist (listing the built-in shape names, since a
+        misspelt built-in looks like a file name) or cannot be read.
+    """
+    from scarlet.builtin_shapes import builtin_names
+
+    try:
+        return path.stat()
+    except FileNotFoundError:
+        raise ShapeError(
+            f"{path}: no such shape file, and {path.name!r} is not a built-in shape "
+            f"({', '.join(builtin_names())})"
+        ) from None
+    except OSError as exc:
+        raise ShapeError(f"{path}: cannot read the shape file ({exc.strerror})") from None
 
 
 def read_mesh_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -36,12 +59,7 @@ def read_mesh_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
             f"{path}: unsupported mesh format {path.suffix or '(no extension)'!r} "
             f"(supported: {supported})"
         )
-    try:
-        size = path.stat().st_size
-    except FileNotFoundError:
-        raise ShapeError(f"{path}: no such shape file") from None
-    except OSError as exc:
-        raise ShapeError(f"{path}: cannot read the shape file ({exc.strerror})") from None
+    size = shape_file_stat(path).st_size
     if not path.is_file():
         raise ShapeError(f"{path}: is not a file")
     if size == 0:

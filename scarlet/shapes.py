@@ -27,7 +27,7 @@ from scipy.spatial import ConvexHull
 from scarlet.aggregate import ShapeSpec
 from scarlet.builtin_shapes import builtin_mesh, builtin_names, is_builtin
 from scarlet.errors import ConfigError, ShapeError
-from scarlet.mesh_files import read_mesh_file
+from scarlet.mesh_files import read_mesh_file, shape_file_stat
 from scarlet.mesh_repair import closed_mesh
 
 __all__ = [
@@ -283,13 +283,7 @@ def load_shape(spec: ShapeSpec, base_dir: Path | None = None) -> Shape:
         key: tuple[Any, ...] = spec_key
     else:
         path = shape_path(spec, base_dir)
-        try:
-            stat = path.stat()
-        except OSError:
-            raise ShapeError(
-                f"{path}: no such shape file, and {spec.name!r} is not a built-in shape "
-                f"({', '.join(builtin_names())})"
-            ) from None
+        stat = shape_file_stat(path)
         key = (*spec_key, str(path), stat.st_mtime_ns, stat.st_size)
     with _LOADED_LOCK:
         cached = _LOADED.get(key)

@@ -26,6 +26,7 @@ from typing import Any
 from scarlet import atomic
 from scarlet.build import CHECKPOINT_NAME
 from scarlet.errors import ScarletError
+from scarlet.json_files import read_json
 
 RUN_RECORD = "run.json"
 METRICS_NAME = "metrics.json"
@@ -36,17 +37,6 @@ IDENTITY = ("seed", "base_dir", "document")
 def is_complete(folder: Path) -> bool:
     """True if the run folder holds a finished build."""
     return (folder / METRICS_NAME).is_file() and not (folder / CHECKPOINT_NAME).is_file()
-
-
-def read_json(path: Path) -> dict[str, Any]:
-    """A JSON file as a dict (ScarletError naming the file if it cannot be read)."""
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ScarletError(f"{path}: cannot read ({exc})") from None
-    if not isinstance(doc, dict):
-        raise ScarletError(f"{path}: not a JSON object")
-    return doc
 
 
 def numeric_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
