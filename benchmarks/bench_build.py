@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from figures import Figures
 
 import scarlet.build
 from scarlet.build import Grower
@@ -85,6 +86,8 @@ def main() -> None:
     parser.add_argument("--backend", default="spheres")
     args = parser.parse_args()
     backend = args.backend
+    figures = Figures(__file__)
+    figures["backend"] = backend
 
     if backend == "spheres":
         doc = growth_doc(backend, 300)
@@ -97,6 +100,11 @@ def main() -> None:
             f"{1e3 * analytic:.3f} ms, stepping {1e3 * stepping:.3f} ms, "
             f"ratio {stepping / analytic:.0f}x"
         )
+        figures.update(
+            contact_analytic_ms=1e3 * analytic,
+            contact_stepping_ms=1e3 * stepping,
+            stepping_over_analytic=stepping / analytic,
+        )
 
     per, query = timed_growth(growth_doc(backend, 1000), [100, 500, 1000])
     print(
@@ -105,9 +113,14 @@ def main() -> None:
         + f"; N=1000 / N=100 = {per[1000] / per[100]:.2f}; contact query {1e3 * query:.3f} ms"
     )
 
+    figures["ms_per_particle"] = {str(n): 1e3 * t for n, t in per.items()}
+    figures["n1000_over_n100"] = per[1000] / per[100]
+    figures["contact_query_ms"] = 1e3 * query
+
     overrides = {"placement.backend": backend}
     seconds, n, porosity = end_to_end(EXAMPLES / "27Sk21_loose.toml", overrides)
     print(f"27Sk21 loose ({backend}): {n} particles in {seconds:.1f} s, porosity {porosity:.3f}")
+    figures["27Sk21_loose"] = {"seconds": seconds, "n_particles": n, "porosity": porosity}
 
     bounded, n, porosity = end_to_end(EXAMPLES / "EJ15_tight.toml", overrides)
     search_all = scarlet.build.entry_travel
@@ -121,6 +134,14 @@ def main() -> None:
         f"EJ15 tight ({backend}): {n} particles in {bounded:.1f} s with the candidate bound, "
         f"{unbounded:.1f} s without, ratio {unbounded / bounded:.2f}x; porosity {porosity:.3f}"
     )
+    figures["EJ15_tight"] = {
+        "seconds_bounded": bounded,
+        "seconds_unbounded": unbounded,
+        "unbounded_over_bounded": unbounded / bounded,
+        "n_particles": n,
+        "porosity": porosity,
+    }
+    figures.save()
 
 
 if __name__ == "__main__":

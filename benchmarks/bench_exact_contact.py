@@ -19,21 +19,16 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from figures import Figures
 
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.shapes import load_shape
+from scarlet.shooting import RayGrowth
 from scarlet_exact.backend import ExactBackend
 from scarlet_exact.printable import export_aggregate
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "stl"
 QUERIES = 200
-
-
-def _ray(rng: np.random.Generator, reach: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    direction = rng.normal(size=3)
-    direction /= np.linalg.norm(direction)
-    return reach * direction, -direction, Rotation.random(random_state=rng).as_matrix()
 
 
 def contact_scaling(
@@ -45,47 +40,26 @@ def contact_scaling(
     params = {} if subdivisions is None else {"subdivisions": subdivisions}
     particle_shape = load_shape(ShapeSpec.of("fine_ash", params))
     core, particle = backend.prepare(core_shape), backend.prepare(particle_shape)
-    scene = backend.new_scene()
-    aggregate = Aggregate(Placement(core_shape.spec, 100.0, np.eye(3), np.zeros(3)))
-    scene.add(core, aggregate.core)
     scale = particle_shape.scale_for(10.0)
-    radius = scale * particle.radius
+    growth = RayGrowth(
+        backend.new_scene(), core, 100.0, particle, np.random.default_rng(1),
+        scales=(scale, scale), tolerance=1e-4, core_radius=core.radius,
+        particle_radius=particle.radius,
+    )  # fmt: skip
     tolerance = 1e-4 * 10.0
-    rng = np.random.default_rng(1)
-    reach = 50.0 + radius
     placing = time.perf_counter()
     times = []
     for target in sizes:
-        while len(aggregate.particles) < target:
-            start, direction, rotation = _ray(rng, 1.01 * (reach + radius))
-            contact = scene.first_contact(
-                particle, scale, rotation, start, direction, 2 * (reach + radius), tolerance
-            )
-            if contact is None:
-                continue
-            placement = Placement(
-                particle_shape.spec, scale, rotation, start + contact.travel * direction
-            )
-            scene.add(particle, placement)
-            aggregate.particles.append(placement)
-            reach = max(reach, float(np.linalg.norm(placement.translation)) + radius)
+        aggregate = growth.grow_to(target)
         per_particle = (time.perf_counter() - placing) / len(aggregate.particles)
         began = time.perf_counter()
         hits = 0
         for _ in range(QUERIES):
-            start, direction, rotation = _ray(rng, 1.01 * (reach + radius))
-            hits += (
-                scene.first_contact(
-                    particle,
-                    scale * 1.0001,
-                    rotation,
-                    start,
-                    direction,
-                    2 * (reach + radius),
-                    tolerance,
-                )
-                is not None
+            _, rotation, start, ray, reach = growth.random_shot()
+            contact = growth.scene.first_contact(
+                particle, scale * 1.0001, rotation, start, -ray, 2 * reach, tolerance
             )
+            hits += contact is not None
         query = (time.perf_counter() - began) / QUERIES
         print(
             f"  N = {target:5d}: {query * 1e3:6.2f} ms per query ({hits}/{QUERIES} hits), "
@@ -135,6 +109,9 @@ def main() -> None:
     print(f"first_contact, fine-ash ellipsoids (subdivisions: {level}):")
     aggregate, shapes, times = contact_scaling(args.subdivisions, sizes)
     print(f"  ratio N = 1000 / N = 100: {times[-1] / times[0]:.2f} (target ≤ 2)")
+    figures = Figures(__file__)
+    figures["ms_per_query"] = {str(n): 1e3 * t for n, t in zip(sizes, times, strict=True)}
+    figures["n1000_over_n100"] = times[-1] / times[0]
     print("CoACD decomposition (threshold 0.05, no cache):")
     decomposition(DATA / "L_shaped.stl")
     if args.scanned:
@@ -142,6 +119,7 @@ def main() -> None:
     print("printable union (bond 0.01):")
     for count in (100, 500):
         union(aggregate, shapes, count)
+    figures.save()
 
 
 if __name__ == "__main__":

@@ -21,11 +21,12 @@ import argparse
 import time
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from figures import Figures
 
-from scarlet.aggregate import Placement, ShapeSpec
+from scarlet.aggregate import ShapeSpec
 from scarlet.shapes import load_shape
-from scarlet_spheres.backend import SphereBackend, SphereBody, SphereScene, moving_spheres
+from scarlet.shooting import RayGrowth
+from scarlet_spheres.backend import SphereBackend, SphereScene, moving_spheres
 from scarlet_spheres.contact import analytic_contact, stepping_contact
 
 CORE_SIZE = 100.0
@@ -38,37 +39,24 @@ class Grown:
 
     def __init__(self, n_spheres: int) -> None:
         backend = SphereBackend({"n_spheres": n_spheres})
-        self.core = backend.prepare(load_shape(ShapeSpec.of("sphere")))
+        core = backend.prepare(load_shape(ShapeSpec.of("sphere")))
         self.particle = backend.prepare(load_shape(ShapeSpec.of("fine_ash")))
         self.scale = PARTICLE_SIZE / self.particle.shape.feret
-        self.scene: SphereScene = backend.new_scene()
-        core_scale = CORE_SIZE / self.core.shape.feret
-        self.scene.add(self.core, Placement(self.core.shape.spec, core_scale, np.eye(3), [0, 0, 0]))
-        self.bound = CORE_SIZE / 2.0
-        self.rng = np.random.default_rng(1)
+        self.growth = RayGrowth(
+            backend.new_scene(), core, CORE_SIZE / core.shape.feret, self.particle,
+            np.random.default_rng(1), scales=(self.scale, self.scale),
+            tolerance=TOLERANCE / PARTICLE_SIZE,
+        )  # fmt: skip
+        self.scene: SphereScene = self.growth.scene
 
     def query(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """A driver-like query: rotation, start, direction, max travel."""
-        ray = self.rng.normal(size=3)
-        ray /= np.linalg.norm(ray)
-        rotation = Rotation.random(random_state=int(self.rng.integers(1 << 31))).as_matrix()
-        reach = 1.01 * (self.bound + self.particle.shape.radius * self.scale)
-        return rotation, reach * ray, -ray, 2.0 * reach
+        _, rotation, start, ray, reach = self.growth.random_shot()
+        return rotation, start, -ray, 2.0 * reach
 
     def grow_to(self, n_bodies: int) -> None:
         """Place particles until the scene holds ``n_bodies`` bodies."""
-        body: SphereBody = self.particle
-        while len(self.scene) < n_bodies:
-            rotation, start, direction, max_travel = self.query()
-            contact = self.scene.first_contact(
-                body, self.scale, rotation, start, direction, max_travel, TOLERANCE
-            )
-            if contact is None:
-                continue
-            position = start + contact.travel * direction
-            self.scene.add(body, Placement(body.shape.spec, self.scale, rotation, position))
-            reach = np.linalg.norm(position) + body.shape.radius * self.scale
-            self.bound = max(self.bound, float(reach))
+        self.growth.grow_to(n_bodies - 1)
 
     def moving(self, query: tuple) -> tuple:
         rotation, start, direction, max_travel = query
@@ -114,12 +102,17 @@ def main() -> None:
         )
         print(f"analytic at {n_bodies:5d} bodies: {1e3 * timings[n_bodies]:8.3f} ms/query")
         if n_bodies == args.compare_at:
-            compare(grown, queries, timings[n_bodies], size)
+            comparison = compare(grown, queries, timings[n_bodies], size)
     print(f"ratio 1000 / 100 bodies: {timings[1000] / timings[100]:.2f} (target <= 2)")
+    figures = Figures(__file__)
+    figures["analytic_ms_per_query"] = {str(n): 1e3 * t for n, t in timings.items()}
+    figures["n1000_over_n100"] = timings[1000] / timings[100]
+    figures.update(comparison)
+    figures.save()
 
 
-def compare(grown: Grown, queries: list, analytic: float, size: float) -> None:
-    """Stepping against analytic contact on the same queries."""
+def compare(grown: Grown, queries: list, analytic: float, size: float) -> dict[str, float]:
+    """Stepping against analytic contact on the same queries; returns the figures."""
     spheres = grown.scene.spheres
     stepped = []
     stepping = seconds_per_call(
@@ -151,6 +144,12 @@ def compare(grown: Grown, queries: list, analytic: float, size: float) -> None:
         f"  paper-style unculled overlap test {1e3 * paper:.1f} ms -> stepping as the paper "
         f"did it ~{1e3 * paper * tests:.0f} ms/query ({paper * tests / analytic:.0f}x analytic)"
     )
+    return {
+        "stepping_ms_per_query": 1e3 * stepping,
+        "stepping_over_analytic": stepping / analytic,
+        "overlap_tests_per_stepping_query": tests,
+        "agreement_fraction": float(within),
+    }
 
 
 if __name__ == "__main__":

@@ -15,6 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from figures import Figures
+
 from scarlet.sweep import run_sweep
 
 BUILD = """
@@ -86,6 +88,9 @@ def main() -> None:
     print(f"  1 worker : {one:7.1f} s")
     print(f"  2 workers: {two:7.1f} s")
     print(f"  speed-up : {one / two:7.2f}x")
+    figures = Figures(__file__)
+    figures.update(one_worker_s=one, two_workers_s=two, speed_up=one / two)
+    figures.save()
 
 
 if __name__ == "__main__":

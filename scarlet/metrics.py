@@ -68,6 +68,16 @@ class GrowthMetrics:
         return 1.0 - self.volume_solid / self.volume_envelope
 
     @property
+    def size(self) -> float:
+        """D_agg = (6·V_ext/π)^(1/3): diameter of the sphere of the envelope's volume."""
+        return (6.0 * self.volume_envelope / math.pi) ** (1.0 / 3.0)
+
+    @property
+    def density(self) -> float:
+        """ρ_agg = ρ_p·(1 − φ): bulk density of the aggregate (kg/m³)."""
+        return self.particle_density * (1.0 - self.porosity)
+
+    @property
     def centre_of_mass(self) -> np.ndarray:
         """Volume-weighted centre of mass of the placed bodies."""
         return self._first_moment / self.volume_solid
@@ -85,8 +95,8 @@ class GrowthMetrics:
         return {
             "n_particles": self.n_bodies - 1,
             "porosity": porosity,
-            "size": (6.0 * self.volume_envelope / math.pi) ** (1.0 / 3.0),
-            "density": self.particle_density * (1.0 - porosity),
+            "size": self.size,
+            "density": self.density,
             "radius_gyration": self.radius_gyration,
         }
 
@@ -151,8 +161,8 @@ def summary(
     porosity = growth.porosity
     out: dict[str, Any] = {
         "porosity": porosity,
-        "density": growth.particle_density * (1.0 - porosity),
-        "size": (6.0 * growth.volume_envelope / math.pi) ** (1.0 / 3.0),
+        "density": growth.density,
+        "size": growth.size,
         "volume_solid": growth.volume_solid,
         "volume_envelope": growth.volume_envelope,
         "envelope": growth.envelope.name,

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import fcl
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.meshes import placed_mesh
 from scarlet.shapes import Shape
+from scarlet.shooting import RayGrowth
 from scarlet_exact.body import ExactBody
 from scarlet_exact.fcl_geometry import mesh_geometry
 from scarlet_exact.scene import ExactScene
@@ -31,35 +31,12 @@ def grow(
 ) -> Aggregate:
     """Place ``count`` particles, each shot from far out straight at the centre along a
     random direction with a random orientation (misses are retried)."""
-    rng = np.random.default_rng(seed)
     core_body, core_scale = core
-    aggregate = Aggregate(Placement(core_body.shape.spec, core_scale, np.eye(3), np.zeros(3)))
-    scene.add(core_body, aggregate.core)
-    reach = core_scale * core_body.radius
-    while len(aggregate.particles) < count:
-        direction = rng.normal(size=3)
-        direction /= np.linalg.norm(direction)
-        rotation = Rotation.random(random_state=rng).as_matrix()
-        scale = float(rng.uniform(*scales))
-        radius = scale * particle.radius
-        start = (reach + radius) * 1.01 * direction
-        tolerance = TOLERANCE * scale * particle.shape.feret
-        contact = scene.first_contact(
-            particle, scale, rotation, start, -direction, 2 * (reach + radius), tolerance
-        )
-        if contact is None:
-            continue
-        placement = Placement(
-            particle.shape.spec,
-            scale,
-            rotation,
-            start - contact.travel * direction,
-            contact.partners,
-        )
-        scene.add(particle, placement)
-        aggregate.particles.append(placement)
-        reach = max(reach, float(np.linalg.norm(placement.translation)) + radius)
-    return aggregate
+    growth = RayGrowth(
+        scene, core_body, core_scale, particle, np.random.default_rng(seed), scales=scales,
+        tolerance=TOLERANCE, core_radius=core_body.radius, particle_radius=particle.radius,
+    )  # fmt: skip
+    return growth.grow_to(count)
 
 
 def mesh_objects(aggregate: Aggregate, shapes: dict) -> list[fcl.CollisionObject]:
