@@ -2,7 +2,9 @@
 
 Entries are ``.npz`` files keyed by a hash of the shape's content and the parameters
 that produced them, so a changed file or a changed option never returns a stale entry.
-The folder is ``$SCARLET_CACHE_DIR`` if set, else ``~/.cache/scarlet``.
+The folder is ``$SCARLET_CACHE_DIR`` if set, else the platform's user cache folder
+(:func:`platformdirs.user_cache_dir`: ``~/.cache/scarlet`` on Linux,
+``~/Library/Caches/scarlet`` on macOS, ``%LOCALAPPDATA%\\scarlet\\Cache`` on Windows).
 """
 
 from __future__ import annotations
@@ -23,11 +25,13 @@ from scarlet import atomic
 
 
 def default_cache_dir() -> Path:
-    """Return the cache folder: ``$SCARLET_CACHE_DIR`` or ``~/.cache/scarlet``."""
+    """Return the cache folder: ``$SCARLET_CACHE_DIR`` or the platform's user cache folder."""
     env = os.environ.get("SCARLET_CACHE_DIR")
     if env:
         return Path(env).expanduser()
-    return Path.home() / ".cache" / "scarlet"
+    from platformdirs import user_cache_path
+
+    return user_cache_path("scarlet", appauthor=False)
 
 
 def cache_key(*parts: Any) -> str:
