@@ -1,0 +1,80 @@
+"""The package's layering: no import cycles among scarlet modules, no backend in the engine."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import networkx as nx
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("scarlet", "scarlet_spheres", "scarlet_exact", "validation")
+BACKENDS = ("scarlet_spheres", "scarlet_exact")
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _type_checking_block(node: ast.AST) -> bool:
+    return isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+
+
+def _imports(tree: ast.AST, modules: set[str], top_level_only: bool) -> set[str]:
+    """Internal modules imported by a module (``import a.b``, ``from a.b import c``)."""
+    found: set[str] = set()
+
+    def visit(node: ast.AST, nested: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            if _type_checking_block(child):
+                continue
+            inner = nested or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef)
+            counted = not (top_level_only and inner)
+            if isinstance(child, ast.Import) and counted:
+                found.update(a.name for a in child.names if a.name in modules)
+            elif isinstance(child, ast.ImportFrom) and child.module and child.level == 0 and counted:
+                names = {f"{child.module}.{a.name}" for a in child.names}
+                found.update(names & modules or {child.module} & modules)
+            visit(child, inner)
+
+    visit(tree, False)
+    return found
+
+
+def import_graph(top_level_only: bool) -> nx.DiGraph:
+    """Module → imported internal module, over every module of the four packages."""
+    files = {
+        _module_name(path): path for package in PACKAGES for path in (ROOT / package).rglob("*.py")
+    }
+    graph = nx.DiGraph()
+    graph.add_nodes_from(files)
+    for name, path in files.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for target in _imports(tree, set(files), top_level_only):
+            if target != name:
+                graph.add_edge(name, target)
+    return graph
+
+
+def test_no_import_cycles_among_modules():
+    graph = import_graph(top_level_only=True)
+    assert ("scarlet.config", "scarlet.options") in graph.edges  # the graph sees imports
+    cycles = list(nx.simple_cycles(graph))
+    assert not cycles, f"import cycles (module level): {cycles[:5]}"
+    # Imports inside functions (lazy) must not close a cycle either, except through a
+    # package's __init__ (which re-exports its modules).
+    lazy = import_graph(top_level_only=False)
+    lazy.remove_nodes_from(PACKAGES)
+    cycles = list(nx.simple_cycles(lazy))
+    assert not cycles, f"import cycles (counting imports inside functions): {cycles[:5]}"
+
+
+def test_no_engine_module_imports_a_backend():
+    graph = import_graph(top_level_only=False)
+    engine = [n for n in graph if n == "scarlet" or n.startswith("scarlet.")]
+    offenders = {
+        module: sorted(t for t in graph.successors(module) if t.startswith(BACKENDS))
+        for module in engine
+    }
+    assert not {m: t for m, t in offenders.items() if t}
