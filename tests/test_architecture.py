@@ -33,7 +33,7 @@ def _imports(tree: ast.AST, modules: set[str], top_level_only: bool) -> set[str]
             counted = not (top_level_only and inner)
             if isinstance(child, ast.Import) and counted:
                 found.update(a.name for a in child.names if a.name in modules)
-            elif isinstance(child, ast.ImportFrom) and child.module and child.level == 0 and counted:
+            elif isinstance(child, ast.ImportFrom) and child.module and counted:
                 names = {f"{child.module}.{a.name}" for a in child.names}
                 found.update(names & modules or {child.module} & modules)
             visit(child, inner)
