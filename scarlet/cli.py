@@ -58,7 +58,9 @@ def _configure_build(p: argparse.ArgumentParser) -> None:
         help="override any config field, e.g. --set spheres.n_spheres=100 (repeatable)",
     )  # fmt: skip
     p.add_argument("--resume", action="store_true", help="continue an interrupted build")
-    p.add_argument("--overwrite", action="store_true", help="start over in a used --out folder")
+    p.add_argument(
+        "--overwrite", "--fresh", action="store_true", help="start over in a used --out folder"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
