@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from scarlet.aggregate import ShapeSpec
+from scarlet.errors import ScarletError
 from scarlet.shapes import load_shape
 from validation.cli import configure_compare_parser, run_compare_command
 from validation.geometry import (
@@ -332,3 +333,27 @@ def test_quick_validation_suite_passes_every_check(tmp_path, shared_data):
     assert {"convergence_envelope.png", "fe_porosity_dense.png", "envelopes_scatter.png"} <= set(
         figures
     )
+
+
+def test_compare_on_a_dask_cluster_gives_the_local_results(tmp_path):
+    from test_sweep import external_cluster
+
+    config = tmp_path / "pair.toml"
+    config.write_text(
+        '[core]\nshape = "sphere"\nsize = 2.0\n\n[[coating]]\nshape = "sphere"\n\n'
+        "[sizes]\nvalues = [1.0, 1.0, 0.8]\n\n[spheres]\nn_spheres = 10\n",
+        encoding="utf-8",
+    )
+    parser = argparse.ArgumentParser()
+    configure_compare_parser(parser)
+    local, remote = tmp_path / "local", tmp_path / "remote"
+    argv = [str(config), "--repetitions", "2"]
+    assert (
+        run_compare_command(parser.parse_args([*argv, "--out", str(local), "--workers", "1"])) == 0
+    )
+    with external_cluster(tmp_path, n_workers=1) as address:
+        args = parser.parse_args([*argv, "--out", str(remote), "--scheduler", address])
+        assert run_compare_command(args) == 0
+    assert (remote / "results.csv").read_text() == (local / "results.csv").read_text()
+    with pytest.raises(ScarletError, match="--workers sets the size of the local cluster"):
+        run_compare_command(parser.parse_args([*argv, "--workers", "2", "--scheduler", address]))
