@@ -507,3 +507,18 @@ def test_particle_pair_sweeps_use_the_16_ellipsoids_of_the_study(shared_data):
             assert sorted(mesh.extents, reverse=True) == pytest.approx(
                 [10.0, 10.0 * e, 10.0 * e * f], abs=0.02
             )
+
+
+def test_overwrite_starts_a_changed_sweep_over(tmp_path):
+    body = "base = 'build.toml'\nrepetitions = 1\n"
+    out = tmp_path / "out"
+    assert sweep_command([str(write_sweep(tmp_path, body)), "--out", str(out),
+                          "--workers", "1", "--no-progress", "--no-plots"]) == 0  # fmt: skip
+    changed = write_sweep(tmp_path, body, build=BUILD.replace("n_spheres = 10", "n_spheres = 12"))
+    with pytest.raises(ScarletError, match="other settings"):
+        run_sweep(changed, out, n_workers=1, plots=False)
+    argv = [str(changed), "--out", str(out), "--jobs", "1", "--no-progress", "--no-plots"]
+    assert sweep_command([*argv, "--fresh"]) == 0
+    record = json.loads((out / "runs" / "p000-r00" / "run.json").read_text(encoding="utf-8"))
+    assert record["document"]["spheres"]["n_spheres"] == 12
+    assert [row["status"] for row in read_results(out)] == ["ok"]
