@@ -178,8 +178,10 @@ def run_tasks(
             raise exc
         return on_lost(index, exc)
 
+    if not todo:  # everything was in the store: no cluster to start
+        return results  # type: ignore[return-value]
     local_workers = n_workers if n_workers is not None else (os.cpu_count() or 1)
-    if scheduler is None and (local_workers == 1 or len(todo) <= 1):
+    if scheduler is None and (local_workers == 1 or len(todo) == 1):
         for index in todo:
             try:
                 result = function(tasks[index])
