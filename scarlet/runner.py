@@ -112,7 +112,7 @@ def dask_client(scheduler: str | None, n_workers: int | None) -> Iterator[Any]:
             n_workers=n_workers if n_workers is not None else (os.cpu_count() or 1),
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # no fixed port: other clusters may hold 8787
             silence_logs=logging.ERROR,
         )
     with cluster, Client(cluster) as client:
