@@ -1,4 +1,4 @@
-"""The one parallel runner: store reuse, order, failures (in process and on Dask)."""
+"""The one parallel runner: store reuse, order, failures."""
 
 from __future__ import annotations
 
@@ -27,12 +27,12 @@ def square(x: int) -> int:
     return x * x
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_results_in_task_order_and_stored_ones_not_rerun(workers):
+def test_results_in_task_order_and_stored_ones_not_rerun():
+    # In process; the Dask path is run by the sweep and compare tests.
     store = DictStore({3: -9})  # a stored result wins over recomputing it
     seen, resumed = [], []
     results = run_tasks(
-        square, [1, 2, 3, 4], n_workers=workers, store=store,
+        square, [1, 2, 3, 4], n_workers=1, store=store,
         on_result=lambda i, r: seen.append(i), on_resume=resumed.append,
     )  # fmt: skip
     assert results == [1, 4, -9, 16]
