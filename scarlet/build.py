@@ -52,8 +52,7 @@ from scarlet.shapes import Shape, load_shape
 from scarlet.sizes import Arrival, plan_arrivals
 
 CHECKPOINT_NAME = "checkpoint.json"
-#: 2 since 0.2.0: orientations are drawn by scipy's Rotation (another random stream).
-CHECKPOINT_FORMAT = 2
+CHECKPOINT_FORMAT = 1
 
 #: Called after each placed particle with (particles placed, total, porosity).
 ProgressCallback = Callable[[int, int, float], None]
@@ -253,11 +252,6 @@ class Grower:
 
     def restore(self, doc: dict[str, Any], source: Path) -> None:
         """Continue from a checkpoint document made with the same config."""
-        if doc.get("format") == 1:
-            raise ScarletError(
-                f"{source}: a checkpoint of scarlet 0.1, which drew orientations differently; "
-                "it cannot be resumed by this version: start over with --overwrite"
-            )
         if doc.get("format") != CHECKPOINT_FORMAT or "placements" not in doc:
             raise ScarletError(f"{source}: not a scarlet checkpoint (or from another version)")
         if json.loads(json.dumps(self.config.to_dict())) != doc.get("config"):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 
 def uniform_direction(rng: np.random.Generator) -> np.ndarray:
@@ -45,8 +44,27 @@ def cap_directions(
 
 
 def uniform_rotations(count: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` rotation matrices uniform on SO(3) (scipy: normalised Gaussian quaternions)."""
-    return Rotation.random(count, random_state=rng).as_matrix()
+    """``count`` rotation matrices uniform on SO(3) (Shoemake's unit quaternions)."""
+    u1, u2, u3 = rng.random((3, count))
+    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
+    w = a * np.sin(2 * np.pi * u2)
+    x = a * np.cos(2 * np.pi * u2)
+    y = b * np.sin(2 * np.pi * u3)
+    z = b * np.cos(2 * np.pi * u3)
+    return quaternions_to_matrices(np.stack([w, x, y, z], axis=1))
+
+
+def quaternions_to_matrices(q: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N, 4) in (w, x, y, z) order to rotation matrices (N, 3, 3)."""
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=1,
+    )
 
 
 def paper_rotations(count: int, rng: np.random.Generator) -> np.ndarray:
@@ -57,8 +75,25 @@ def paper_rotations(count: int, rng: np.random.Generator) -> np.ndarray:
     """
     phi, psi = rng.random((2, count)) * 2 * np.pi
     theta = rng.random(count) * np.pi
-    # Intrinsic Z–X–Z ("ZXZ" in scipy): R = Rz(φ)·Rx(θ)·Rz(ψ).
-    return Rotation.from_euler("ZXZ", np.column_stack([phi, theta, psi])).as_matrix()
+    return _rz(phi) @ _rx(theta) @ _rz(psi)
+
+
+def _rz(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    zero, one = np.zeros_like(angle), np.ones_like(angle)
+    return np.stack(
+        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)],
+        axis=1,
+    )
+
+
+def _rx(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    zero, one = np.zeros_like(angle), np.ones_like(angle)
+    return np.stack(
+        [np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1), np.stack([zero, s, c], -1)],
+        axis=1,
+    )
 
 
 def rotations(kind: str, count: int, rng: np.random.Generator) -> np.ndarray:
