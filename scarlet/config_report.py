@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from scarlet.config import apply_overrides, load_config, read_document
+from scarlet.config_documents import lookup
 from scarlet.preset import preset_fills
-from scarlet.sweep_spec import lookup
 
 
 def _flatten(node: Any, prefix: str = "") -> Iterator[tuple[str, Any]]:

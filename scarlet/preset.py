@@ -57,6 +57,7 @@ import copy
 from collections.abc import Mapping
 from typing import Any
 
+from scarlet.config_documents import apply_overrides, lookup
 from scarlet.errors import ConfigError
 
 #: Preset name -> dotted config keys and the values the preset gives them.
@@ -105,8 +106,6 @@ def preset_fills(doc: Mapping[str, Any]) -> dict[str, Any]:
     ConfigError
         For an unknown preset name.
     """
-    from scarlet.sweep_spec import lookup
-
     name = doc.get("preset")
     if name is None:
         return {}
@@ -132,8 +131,6 @@ def preset_fills(doc: Mapping[str, Any]) -> dict[str, Any]:
 
 def apply_preset(doc: Mapping[str, Any]) -> dict[str, Any]:
     """A copy of ``doc`` with its preset's values filled in and the ``preset`` key removed."""
-    from scarlet.config import apply_overrides
-
     out = copy.deepcopy(dict(doc))
     if isinstance(out.get("coating"), Mapping):
         out["coating"] = [out["coating"]]

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from scarlet import progress
+from scarlet.config_documents import SHAPE_TABLE_KEYS
 from scarlet.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -114,7 +115,6 @@ def from_document(doc: Mapping[str, Any]) -> dict[ShapeSpec, dict[str, dict[str,
     """The per-shape options of a resolved config document (``BuildConfig.to_dict()``,
     as saved in ``metrics.json``), keyed by the shapes its placements name."""
     from scarlet.aggregate import ShapeSpec
-    from scarlet.config import _SHAPE_TABLE_KEYS
     from scarlet.registry import available_backends
 
     installed = set(available_backends())
@@ -125,7 +125,7 @@ def from_document(doc: Mapping[str, Any]) -> dict[ShapeSpec, dict[str, dict[str,
         if not isinstance(table, Mapping) or not isinstance(table.get("shape"), str):
             continue
         own = {k: dict(v) for k, v in table.items() if k in installed and isinstance(v, Mapping)}
-        params = {k: v for k, v in table.items() if k not in _SHAPE_TABLE_KEYS | set(own)}
+        params = {k: v for k, v in table.items() if k not in SHAPE_TABLE_KEYS | set(own)}
         if own:
             out[ShapeSpec.of(table["shape"], params)] = own
     return out

@@ -37,7 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from scarlet.config import BuildConfig, apply_overrides, read_document
+from scarlet.config import BuildConfig, read_document
+from scarlet.config_documents import apply_overrides, lookup
 from scarlet.errors import ConfigError, ScarletError
 
 #: Keys of a sweep file.
@@ -72,22 +73,6 @@ def run_seed(base_seed: int, set_index: int, repetition: int) -> int:
 def run_name(set_index: int, repetition: int) -> str:
     """Folder name of a run, e.g. ``p003-r02``."""
     return f"p{set_index:03d}-r{repetition:02d}"
-
-
-def lookup(doc: Mapping[str, Any], dotted: str) -> Any:
-    """The value at a dotted key of a config document, or ``None`` if it is not set."""
-    node: Any = doc
-    for part in dotted.split("."):
-        if isinstance(node, list):
-            try:
-                node = node[int(part)]
-            except (ValueError, IndexError):
-                return None
-        elif isinstance(node, Mapping) and part in node:
-            node = node[part]
-        else:
-            return None
-    return node
 
 
 @dataclass(frozen=True)

@@ -25,8 +25,9 @@ import pytest
 
 from scarlet import atomic
 from scarlet.errors import ConfigError, ScarletError
+from scarlet.runner import folder_lock
 from scarlet.sweep import configure_sweep_parser, run_sweep, run_sweep_command
-from scarlet.sweep_run import check_folder, folder_lock
+from scarlet.sweep_run import check_folder
 from scarlet.sweep_spec import SweepSpec, load_sweep, run_seed
 
 BUILD = """
@@ -503,3 +504,18 @@ def test_particle_pair_sweeps_use_the_16_ellipsoids_of_the_study():
             e, f = values["core.e"], values["core.f"]
             assert (values["coating.0.e"], values["coating.0.f"]) == (e, f)
             assert (e, f) == (grid[(k - 1) % 4], grid[(k - 1) // 4])
+
+
+def test_overwrite_starts_a_changed_sweep_over(tmp_path):
+    body = "base = 'build.toml'\nrepetitions = 1\n"
+    out = tmp_path / "out"
+    assert sweep_command([str(write_sweep(tmp_path, body)), "--out", str(out),
+                          "--workers", "1", "--no-progress", "--no-plots"]) == 0  # fmt: skip
+    changed = write_sweep(tmp_path, body, build=BUILD.replace("n_spheres = 10", "n_spheres = 12"))
+    with pytest.raises(ScarletError, match="other settings"):
+        run_sweep(changed, out, n_workers=1, plots=False)
+    argv = [str(changed), "--out", str(out), "--jobs", "1", "--no-progress", "--no-plots"]
+    assert sweep_command([*argv, "--fresh"]) == 0
+    record = json.loads((out / "runs" / "p000-r00" / "run.json").read_text(encoding="utf-8"))
+    assert record["document"]["spheres"]["n_spheres"] == 12
+    assert [row["status"] for row in read_results(out)] == ["ok"]

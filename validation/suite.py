@@ -51,9 +51,10 @@ class SuiteResult:
 def run_suite(
     out: str | Path,
     quick: bool = False,
-    jobs: int | None = None,
+    workers: int | None = None,
     only: Sequence[str] | None = None,
     fresh: bool = False,
+    scheduler: str | None = None,
 ) -> SuiteResult:
     """Run the validation suite and write ``report.md``, ``results.csv`` and the figures.
 
@@ -63,21 +64,25 @@ def run_suite(
         Report folder (created).
     quick
         The reduced set (analytic cases in full, the statistical cases trimmed).
-    jobs
-        Worker processes for the builds (default: the number of cores).
+    workers
+        Local worker processes for the builds (default: the number of cores).
     only
         Run only these case families (of :data:`CASES`); the envelope and invariant
         sections cover whatever was built.
     fresh
         Forget the builds an earlier run left in ``out/records`` (by default they are
         reused, so an interrupted run resumes).
+    scheduler
+        Run the builds on the Dask cluster of this scheduler (``tcp://HOST:PORT``)
+        instead of local worker processes.
     """
     started = time.perf_counter()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     profile = QUICK if quick else FULL
     store = RecordStore.of_report(folder, fresh)
-    ctx = Context(folder, profile, jobs or os.cpu_count() or 1, store)
+    workers = workers or os.cpu_count() or 1
+    ctx = Context(folder, profile, workers, store, scheduler=scheduler)
     chosen = list(CASES) if not only else [n for n in CASES if n in only]
     if quick and not only:
         chosen = [n for n in chosen if n not in FULL_ONLY]
@@ -85,7 +90,8 @@ def run_suite(
     elapsed = time.perf_counter() - started
     preamble = (
         f"Profile **{profile.name}** (`python -m validation --out DIR"
-        f"{' --quick' if quick else ''}`), {ctx.jobs} worker process(es). "
+        f"{' --quick' if quick else ''}`), "
+        f"{f'Dask cluster {scheduler}' if scheduler else f'{workers} worker process(es)'}. "
         "Every number below is also in `results.csv`."
     )
     built = sum(len(runs) for runs in ctx.built.values())
