@@ -82,17 +82,41 @@ class EnvelopePoints:
 class HullTracker:
     """Volume of the convex hull of a growing point set, updated incrementally.
 
-    Only the current hull vertices are kept, so adding a body costs a hull of (hull
-    vertices + the body's points), not of every point seen so far.
+    Only the current hull vertices and facet planes are kept. A new body's points are
+    first tested against the facet planes (vectorised): a body whose bounding ball lies
+    inside every facet plane, or whose points all lie inside the hull, leaves the hull
+    unchanged and costs no hull computation; otherwise the hull is recomputed from its
+    current vertices and the body's points outside it only. Points inside a convex hull
+    never change it, so the volume is the hull of every point seen, exactly (to qhull's
+    round-off).
     """
 
     def __init__(self) -> None:
         self.points = np.empty((0, 3))
         self.volume = 0.0
+        self._planes = np.empty((0, 4))
+
+    def outside(self, points: np.ndarray) -> np.ndarray:
+        """The subset of ``points`` strictly outside the current hull (all of them while
+        the hull has no volume yet)."""
+        points = np.asarray(points, dtype=float)
+        if not len(self._planes) or not len(points):
+            return points
+        centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max()))
+        # Only a facet plane the bounding ball reaches can have a point outside it.
+        near = self._planes[self._planes[:, :3] @ centre + self._planes[:, 3] > -radius]
+        if not len(near):
+            return points[:0]
+        heights = points @ near[:, :3].T + near[:, 3]
+        return points[(heights > 0.0).any(axis=1)]
 
     def add(self, points: np.ndarray) -> float:
         """Add points; return the new hull volume."""
-        combined = np.vstack([self.points, np.asarray(points, dtype=float)])
+        new = self.outside(points)
+        if not len(new):
+            return self.volume
+        combined = np.vstack([self.points, new])
         try:
             hull = ConvexHull(combined)
         except (QhullError, ValueError):
@@ -101,5 +125,6 @@ class HullTracker:
             self.volume = 0.0
             return self.volume
         self.points = combined[hull.vertices]
+        self._planes = np.ascontiguousarray(hull.equations)
         self.volume = float(hull.volume)
         return self.volume

@@ -24,6 +24,27 @@ def test_hull_tracker_matches_a_full_hull_and_keeps_only_hull_vertices():
     assert len(tracker.points) < 1000
 
 
+def test_hull_tracker_after_every_body_equals_the_hull_of_everything_seen():
+    # Bodies of 60 points on small spheres, some inside the hull, some poking out, some
+    # outside it: after each one the volume is the full hull's, and a body inside the
+    # hull reports no point outside it.
+    rng = np.random.default_rng(3)
+    tracker = HullTracker()
+    seen = []
+    inside_bodies = 0
+    for k in range(60):
+        centre = rng.normal(size=3) * (0.3 if k % 3 == 0 else 1.5)
+        direction = rng.normal(size=(60, 3))
+        body = centre + 0.4 * direction / np.linalg.norm(direction, axis=1, keepdims=True)
+        if k > 4 and not len(tracker.outside(body)):
+            inside_bodies += 1
+        seen.append(body)
+        volume = tracker.add(body)
+        full = trimesh.convex.convex_hull(np.vstack(seen))
+        assert math.isclose(volume, full.volume, rel_tol=1e-9)
+    assert inside_bodies > 5  # the shortcut was taken, and stayed exact
+
+
 def test_hull_tracker_degenerate_points_have_no_volume():
     tracker = HullTracker()
     assert tracker.add(np.zeros((3, 3))) == 0.0
