@@ -154,6 +154,9 @@ class OutputConfig:
 
     pictures: bool = True
     checkpoint_seconds: float = 5.0
+    #: Write the backend's export (``aggregate.stl`` and the like); ``False`` for numbers
+    #: only (sweeps, validation, fits): no STL, no union, no sphere table.
+    stl: bool = True
 
 
 @dataclass(frozen=True)
@@ -407,8 +410,9 @@ def _output_config(table: dict[str, Any]) -> OutputConfig:
     every = _take(table, s, "checkpoint_seconds", OutputConfig.checkpoint_seconds, float)
     if not every >= 0:
         raise ConfigError(f"[{s}] checkpoint_seconds = {every}: must be ≥ 0")
-    _no_leftovers(table, s, ["pictures", "checkpoint_seconds"])
-    return OutputConfig(pictures, every)
+    stl = _take(table, s, "stl", OutputConfig.stl, bool)
+    _no_leftovers(table, s, ["pictures", "checkpoint_seconds", "stl"])
+    return OutputConfig(pictures, every, stl)
 
 
 def read_document(path: str | Path) -> dict[str, Any]:

@@ -62,7 +62,11 @@ def write_outputs(result: BuildResult, out_dir: str | Path) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     result.aggregate.save(out / "placements.json")
     atomic.write_text(out / "history.csv", history_csv(result.history))
-    exported = result.backend.export(result.aggregate, result.bodies, out)
+    exported = (
+        result.backend.export(result.aggregate, result.bodies, out)
+        if result.config.output.stl
+        else {}
+    )
     config = result.config
     if config.output.pictures:
         from scarlet.plots import length_unit_label, plot_history, plot_placements

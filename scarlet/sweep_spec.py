@@ -44,6 +44,7 @@ from scarlet.errors import ConfigError, ScarletError
 SWEEP_KEYS = ("base", "repetitions", "seed", "title", "set", "grid", "runs")
 #: The seed key that a sweep sets itself for every run.
 SEED_KEY = "placement.seed"
+STL_KEY = "output.stl"
 #: The key of a ``[[runs]]`` entry that names it (not a config key).
 LABEL_KEY = "label"
 
@@ -269,6 +270,9 @@ class SweepSpec:
     def document(self, set_index: int, seed: int) -> dict[str, Any]:
         """The build config document of a run of parameter set ``set_index``."""
         overrides = {**self.fixed, **self.sets[set_index].overrides, SEED_KEY: seed}
+        if lookup(self.base_document, STL_KEY) is None:
+            # A sweep needs the numbers; its runs write no STL unless asked for.
+            overrides.setdefault(STL_KEY, False)
         return apply_overrides(self.base_document, overrides)
 
     def validate(self) -> dict[int, str]:

@@ -209,6 +209,16 @@ def test_output_folder_has_every_file_and_consistent_metrics(tmp_path):
     assert 0 <= again["spheres"]["porosity"] <= 1
 
 
+def test_output_stl_false_writes_the_numbers_and_no_export(tmp_path):
+    doc = config_doc()
+    doc["output"] = {"pictures": False, "stl": False}
+    metrics = build_to_folder(make(doc), tmp_path)
+    names = {p.name for p in tmp_path.iterdir()}
+    assert names == {"metrics.json", "placements.json", "history.csv"}
+    assert metrics["n_particles"] == 20 and 0 <= metrics["porosity"] <= 1
+    assert "n_spheres_total" not in metrics  # the sphere backend's export did not run
+
+
 def test_history_is_incremental_and_matches_a_full_recompute():
     result = grow(make(config_doc()))
     from scarlet.envelope import EnvelopePoints

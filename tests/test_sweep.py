@@ -186,6 +186,7 @@ def test_grid_is_the_product_of_its_lists_in_file_order(tmp_path):
     doc = spec.document(3, 99)
     assert doc["placement"] == {"cone_aperture_deg": 10.0, "seed": 99, "n_rays": 3}
     assert doc["sizes"]["order"] == "sequential"
+    assert doc["output"]["stl"] is False  # sweeps need numbers only, unless asked for STLs
     assert spec.seed == 1  # defaults to the base config's placement.seed
 
 

@@ -164,6 +164,7 @@ class RunSpec:
             "placement.backend": self.setting.backend,
             "placement.seed": self.seed,
             "output.pictures": False,
+            "output.stl": False,  # the suite reads numbers and placements, never the STL
         }
         for key, value in self.setting.option_dict.items():
             overrides[f"{self.setting.backend}.{key}"] = value
