@@ -209,11 +209,10 @@ class Backend(ABC):
         """Write this backend's files for a finished aggregate into ``out_dir``.
 
         The default writes ``aggregate.stl``: every placed mesh, transformed, in one file
-        (as the paper did). Returns facts to merge into ``metrics.json``.
+        (as the paper did), streamed at full resolution. Returns facts to merge into
+        ``metrics.json``.
         """
         from scarlet.meshes import write_placed_meshes
 
-        write_placed_meshes(
-            aggregate, {s: b.shape for s, b in bodies.items()}, out_dir / "aggregate.stl"
-        )
-        return {}
+        shapes = {s: b.shape for s, b in bodies.items()}
+        return write_placed_meshes(aggregate, shapes, out_dir / "aggregate.stl")

@@ -36,6 +36,7 @@ from scipy.spatial import ConvexHull, cKDTree
 from scarlet import atomic
 from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.errors import ConfigError, ShapeError
+from scarlet.meshes import decimated
 from scarlet.shapes import Shape, feret_diameter
 from scarlet_exact.proximity import PlacedSurface, Surface, closest_points
 
@@ -140,40 +141,6 @@ def _solid(vertices: np.ndarray, faces: np.ndarray, label: str) -> manifold3d.Ma
 def _affine(scale: float, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     """The 3×4 matrix of ``p -> rotation @ (scale * p) + translation``."""
     return np.column_stack([scale * np.asarray(rotation, dtype=float), translation])
-
-
-def decimated(
-    vertices: np.ndarray, faces: np.ndarray, target: int, label: str
-) -> tuple[np.ndarray, np.ndarray, str | None]:
-    """Reduce a closed mesh to about ``target`` triangles (quadric edge collapse).
-
-    Returns the new vertices and faces, and a note when the mesh was kept as it was
-    because decimation would have opened it (``None`` otherwise). A mesh already at or
-    below the target is returned unchanged.
-
-    Raises
-    ------
-    ConfigError
-        If the ``fast-simplification`` package is not installed.
-    """
-    if target <= 0 or len(faces) <= target:
-        return vertices, faces, None
-    try:
-        import fast_simplification
-    except ImportError:
-        raise ConfigError(
-            "[exact] decimate needs the fast-simplification package "
-            "(pip install fast-simplification), or set decimate = 0"
-        ) from None
-    points, tri = fast_simplification.simplify(
-        np.asarray(vertices, dtype=np.float64),
-        np.asarray(faces, dtype=np.int64),
-        target_reduction=1.0 - target / len(faces),
-    )
-    mesh = trimesh.Trimesh(points, tri, process=False)
-    if len(tri) >= 4 and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0:
-        return np.asarray(points, dtype=float), np.asarray(tri, dtype=np.int64), None
-    return vertices, faces, f"{label}: decimation to {target} triangles would open the mesh; kept"
 
 
 def _capsule(a: np.ndarray, b: np.ndarray, radius: float) -> manifold3d.Manifold:

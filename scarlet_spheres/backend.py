@@ -23,6 +23,7 @@ from scarlet import atomic
 from scarlet.backend import Backend, Contact, Scene
 from scarlet.cache import ArrayCache
 from scarlet.errors import ConfigError
+from scarlet.meshes import write_placed_meshes
 from scarlet_spheres.contact import (
     ClusterBounds,
     MovingSpheres,
@@ -232,6 +233,12 @@ class SphereBackend(Backend):
     ``envelope_points_per_sphere`` (int, 768)
         Points per sphere of the "spheres" porosity envelope (see
         :func:`envelope_directions`).
+    ``stl_max_mb`` (float, 200.0)
+        Largest size of ``aggregate.stl`` in megabytes: each shape is decimated once to
+        the per-particle share of it (a 5,210-particle aggregate gets about 760
+        triangles per particle; small aggregates keep full resolution).
+    ``stl_full_resolution`` (bool, false)
+        Write every mesh at full resolution, whatever the file size.
     """
 
     name: ClassVar[str] = "spheres"
@@ -245,6 +252,8 @@ class SphereBackend(Backend):
         "step": 0.05,
         "fine_step": 0.0005,
         "envelope_points_per_sphere": 768,
+        "stl_max_mb": 200.0,
+        "stl_full_resolution": False,
     }
     choices: ClassVar[Mapping[str, tuple[str, ...]]] = {
         "radius_rule": ("surface", "vertex"),
@@ -271,6 +280,10 @@ class SphereBackend(Backend):
             )
         if not 0.0 < fine <= step:
             raise ConfigError(f"[spheres] fine_step = {fine}: must be in (0, step = {step}]")
+        if not options["stl_max_mb"] > 0.0:
+            raise ConfigError(
+                f"[spheres] stl_max_mb = {options['stl_max_mb']}: must be positive (megabytes)"
+            )
 
     @cached_property
     def _cache(self) -> ArrayCache:
@@ -320,11 +333,17 @@ class SphereBackend(Backend):
     ) -> dict[str, Any]:
         """Write ``aggregate.stl`` (the placed meshes) and ``spheres.csv``.
 
+        ``aggregate.stl`` holds every placed mesh, each shape decimated once so that the
+        file stays within ``stl_max_mb`` megabytes (full resolution where it fits, or
+        always with ``stl_full_resolution = true``).
+
         ``spheres.csv`` has the columns ``x,y,z,r,particle``: one row per sphere in
         world coordinates, ``particle`` = 0 for the core and i for the i-th coating
         particle.
         """
-        facts = dict(super().export(aggregate, bodies, out_dir))
+        budget = None if self.options["stl_full_resolution"] else self.options["stl_max_mb"] * 1e6
+        shapes = {s: b.shape for s, b in bodies.items()}
+        facts = write_placed_meshes(aggregate, shapes, Path(out_dir) / "aggregate.stl", budget)
         blocks = []
         for index, placement in enumerate(aggregate.placements):
             centres, radii = placed_spheres(bodies[placement.shape], placement)
