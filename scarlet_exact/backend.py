@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
+from scarlet import memory
 from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.backend import Backend
 from scarlet.cache import ArrayCache
@@ -23,6 +24,10 @@ from scarlet_exact.body import ExactBody
 from scarlet_exact.decompose import convex_parts
 from scarlet_exact.printable import export_aggregate
 from scarlet_exact.scene import ExactScene
+
+#: Peak memory of the printable union per input triangle (measured: 750 particles of
+#: 5,120 triangles peaked at 2.7 GB; the union's working set grows with its input).
+UNION_BYTES_PER_TRIANGLE = 700
 
 __all__ = ["ExactBackend", "ExactBody", "ExactScene"]
 
@@ -122,7 +127,21 @@ class ExactBackend(Backend):
     def export(
         self, aggregate: Aggregate, bodies: Mapping[ShapeSpec, ExactBody], out_dir: Path
     ) -> dict[str, Any]:
-        """Write ``aggregate.stl`` as one printable solid; return the print report."""
+        """Write ``aggregate.stl`` as one printable solid; return the print report.
+
+        Refused up front (:func:`scarlet.memory.require`) when the union's estimated
+        peak memory exceeds what the machine has available.
+        """
+        per_shape = {spec: len(body.shape.mesh.faces) for spec, body in bodies.items()}
+        if self.options["decimate"]:
+            per_shape = {s: min(n, self.options["decimate"]) for s, n in per_shape.items()}
+        triangles = sum(per_shape[p.shape] for p in aggregate.placements)
+        memory.require(
+            f"the printable union of {len(aggregate)} particles ({triangles:,} triangles)",
+            UNION_BYTES_PER_TRIANGLE * triangles,
+            "set [exact] decimate to fewer triangles per particle, or [output] stl = false "
+            "if only the numbers are needed",
+        )
         report = export_aggregate(
             aggregate,
             {spec: body.shape for spec, body in bodies.items()},

@@ -1,0 +1,35 @@
+"""Memory estimates: a phase that cannot fit is refused up front, with what to do."""
+
+import numpy as np
+import pytest
+
+import scarlet.memory
+from scarlet.aggregate import Aggregate, Placement
+from scarlet.errors import ScarletError
+from scarlet.memory import available_bytes, require
+from scarlet.shapes import load_shape
+from scarlet_exact.backend import ExactBackend
+from tests.exact_support import SPHERE
+
+
+def test_a_phase_that_fits_runs_and_one_that_does_not_is_refused_with_advice():
+    require("a small phase", 1e6, "nothing", available=2**30)
+    with pytest.raises(
+        ScarletError, match=r"^the union needs about 2\.0 GB.*1\.0 GB is avail.*: do x"
+    ):
+        require("the union", 2 * 2**30, "do x", available=2**30)
+    free = available_bytes()
+    assert free is None or free > 0
+
+
+def test_exact_export_too_big_for_memory_is_refused_before_anything_is_written(
+    tmp_path, monkeypatch
+):
+    backend = ExactBackend({"decomposition": "none"}, cache_root=False)
+    body = backend.prepare(load_shape(SPHERE, "."))
+    core = Placement(SPHERE, 1.0, np.eye(3), np.zeros(3))
+    aggregate = Aggregate(core, [Placement(SPHERE, 1.0, np.eye(3), [1.0, 0.0, 0.0])])
+    monkeypatch.setattr(scarlet.memory, "available_bytes", lambda: 1_000_000)
+    with pytest.raises(ScarletError, match=r"printable union of 2 particles.*stl = false"):
+        backend.export(aggregate, {SPHERE: body}, tmp_path)
+    assert list(tmp_path.iterdir()) == []
