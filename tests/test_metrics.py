@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import trimesh
+from scipy.spatial import ConvexHull
 
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.envelope import EnvelopePoints, HullTracker
@@ -30,6 +31,9 @@ def test_hull_tracker_after_every_body_equals_the_hull_of_everything_seen():
     # hull reports no point outside it.
     rng = np.random.default_rng(3)
     tracker = HullTracker()
+    rebuilds = []
+    rebuild = tracker._rebuild
+    tracker._rebuild = lambda points: rebuilds.append(1) or rebuild(points)
     seen = []
     inside_bodies = 0
     for k in range(60):
@@ -43,6 +47,9 @@ def test_hull_tracker_after_every_body_equals_the_hull_of_everything_seen():
         full = trimesh.convex.convex_hull(np.vstack(seen))
         assert math.isclose(volume, full.volume, rel_tol=1e-9)
     assert inside_bodies > 5  # the shortcut was taken, and stayed exact
+    assert len(rebuilds) < 10  # most bodies only replaced the facets they see
+    hull = ConvexHull(np.vstack(seen))
+    assert sorted(map(tuple, tracker.points)) == sorted(map(tuple, hull.points[hull.vertices]))
 
 
 def test_hull_tracker_degenerate_points_have_no_volume():
