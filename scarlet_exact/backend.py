@@ -25,9 +25,10 @@ from scarlet_exact.decompose import convex_parts
 from scarlet_exact.printable import export_aggregate
 from scarlet_exact.scene import ExactScene
 
-#: Peak memory of the printable union per input triangle (measured: 750 particles of
-#: 5,120 triangles peaked at 2.7 GB; the union's working set grows with its input).
-UNION_BYTES_PER_TRIANGLE = 700
+#: Peak memory of the printable union per input triangle (measured on 27Sk21 loose: 100
+#: particles of 5,120 triangles grew the process by 0.50 GB, 1,000 B per triangle; 750
+#: particles peaked at 2.7 GB; 5,210 were killed at 24.4 GB).
+UNION_BYTES_PER_TRIANGLE = 1000
 
 __all__ = ["ExactBackend", "ExactBody", "ExactScene"]
 
