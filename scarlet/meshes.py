@@ -46,9 +46,16 @@ def placed_meshes(aggregate: Aggregate, shapes: Mapping[ShapeSpec, Shape]) -> li
 
 
 def decimated(
-    vertices: np.ndarray, faces: np.ndarray, target: int, label: str
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    target: int,
+    label: str,
+    setting: str = "decimating meshes",
 ) -> tuple[np.ndarray, np.ndarray, str | None]:
     """Reduce a closed mesh to about ``target`` triangles (quadric edge collapse).
+
+    ``setting`` names what asked for the decimation, for the error message (e.g.
+    ``"[exact] decimate"``).
 
     Returns the new vertices and faces, and a note when the mesh was kept as it was
     because decimation would have opened it (``None`` otherwise). A mesh already at or
@@ -65,8 +72,7 @@ def decimated(
         import fast_simplification
     except ImportError:
         raise ConfigError(
-            "decimating meshes needs the fast-simplification package "
-            "(pip install fast-simplification)"
+            f"{setting} needs the fast-simplification package (pip install fast-simplification)"
         ) from None
     points, tri = fast_simplification.simplify(
         np.asarray(vertices, dtype=np.float64),
@@ -140,7 +146,9 @@ def write_placed_meshes(
         mesh = shapes[spec].mesh
         vertices, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces)
         if target is not None:
-            vertices, faces, note = decimated(vertices, faces, target, spec.label)
+            vertices, faces, note = decimated(
+                vertices, faces, target, spec.label, "an aggregate.stl size limit"
+            )
             notes += [note] if note else []
         meshes[spec] = (vertices, faces)
     total = sum(len(meshes[p.shape][1]) for p in placements)

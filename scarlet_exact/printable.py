@@ -392,7 +392,11 @@ def export_printable(
     solids, surfaces, notes = [], [], []
     for label, mesh in zip(labels, meshes, strict=True):
         vertices, faces, note = decimated(
-            np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces), decimate, label
+            np.asarray(mesh.vertices, dtype=float),
+            np.asarray(mesh.faces),
+            decimate,
+            label,
+            "[exact] decimate",
         )
         if note:
             notes.append(note)
@@ -437,6 +441,7 @@ def export_aggregate(
             np.asarray(shape.mesh.faces),
             decimate,
             spec.label,
+            "[exact] decimate",
         )
         if note:
             notes.append(note)
