@@ -161,26 +161,23 @@ def plot(points: list[dict[str, Any]], path: Path) -> None:
             (p for p in points if (p["setup"], p["backend"]) == key), key=lambda p: p["n"]
         )
         label = f"{key[1]}, {key[0]}"
-        for ax, field in zip(
-            axes, ("placement_per_particle_ms", "export_s", "rss_export_mb"), strict=True
-        ):
-            have = [
-                p
-                for p in series
-                if field in p or (field == "rss_export_mb" and "rss_placement_mb" in p)
-            ]
-            if field == "rss_export_mb":
-                values = [p.get("rss_export_mb", p["rss_placement_mb"]) for p in have]
-            else:
-                values = [p[field] for p in have]
+        panels = (
+            (axes[0], "placement_per_particle_ms", "o-", label),
+            (axes[1], "export_s", "o-", label),
+            (axes[2], "rss_placement_mb", "o-", f"{label}: placement"),
+            (axes[2], "rss_export_mb", "s--", f"{label}: with export"),
+        )
+        for ax, field, style, name in panels:
+            have = [p for p in series if field in p]
             if have:
-                ax.loglog([p["n"] for p in have], values, "o-", label=label)
+                ax.loglog([p["n"] for p in have], [p[field] for p in have], style, label=name)
     titles = ("placement time per particle (ms)", "export time (s)", "peak resident memory (MB)")
     for ax, title in zip(axes, titles, strict=True):
         ax.set_xlabel("N particles")
         ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend()
+    axes[2].legend(fontsize="small")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -207,10 +204,17 @@ def main() -> None:
     )
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "scaling.json")
     parser.add_argument("--work", type=Path, default=Path("/tmp/scarlet-bench-scaling"))
+    parser.add_argument(
+        "--merge", nargs="+", type=Path, help="combine the JSON files of earlier runs into --out"
+    )
     parser.add_argument("--child", nargs=2, type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
         child(*args.child)
+        return
+    if args.merge:
+        points = [p for path in args.merge for p in json.loads(path.read_text())["points"]]
+        report_to(points, args.out)
         return
     if args.quick:
         args.loose, args.tight = [100, 500], [100]
@@ -229,12 +233,17 @@ def main() -> None:
                 shown = {k: v for k, v in point.items() if k not in ("export_facts", "output_mb")}
                 print(json.dumps(shown), flush=True)
                 args.out.write_text(json.dumps({"points": points}, indent=1))
+    report_to(points, args.out)
+
+
+def report_to(points: list[dict[str, Any]], out: Path) -> None:
+    """Write the JSON report and its plot; print the flatness ratios."""
     report = {"points": points, "flatness": flatness(points)}
-    args.out.write_text(json.dumps(report, indent=1))
-    plot(points, args.out.with_suffix(".png"))
+    out.write_text(json.dumps(report, indent=1))
+    plot(points, out.with_suffix(".png"))
     for name, ratio in report["flatness"].items():
         print(f"time per particle, {name}: {ratio:.2f}x")
-    print(f"figures in {args.out} and {args.out.with_suffix('.png')}")
+    print(f"figures in {out} and {out.with_suffix('.png')}")
 
 
 if __name__ == "__main__":
