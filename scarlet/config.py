@@ -121,6 +121,9 @@ class OutputConfig:
 
     pictures: bool = True
     checkpoint_seconds: float = 5.0
+    #: Write the backend's export (``aggregate.stl`` and the like); ``False`` for numbers
+    #: only (sweeps, validation, fits): no STL, no union, no sphere table.
+    stl: bool = True
 
 
 @dataclass(frozen=True)
@@ -405,6 +408,8 @@ OUTPUT = OptionTable(
         _declared(OutputConfig, "pictures", bool, "write the PNG pictures"),
         _declared(OutputConfig, "checkpoint_seconds", float, "save a checkpoint this often",
                   unit="s", low=0.0, rule="must be ≥ 0"),
+        _declared(OutputConfig, "stl", bool, "write the backend's export (aggregate.stl, the "
+                  "print files); false for numbers only: no STL, no union"),
     ),
     "What to write besides the standard files.",
 )  # fmt: skip

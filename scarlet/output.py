@@ -163,9 +163,11 @@ def write_outputs(
         started = time.perf_counter()
         write_pictures(result, out)
         phases["pictures"] = time.perf_counter() - started
-    started = time.perf_counter()
-    exported = export_step(result, out)
-    phases["export"] = time.perf_counter() - started
+    exported: dict[str, Any] = {}
+    if result.config.output.stl:
+        started = time.perf_counter()
+        exported = export_step(result, out)
+        phases["export"] = time.perf_counter() - started
     doc = metrics_document(result, complete=True, exported=exported, timings=phases)
     atomic.write_json(out / METRICS_NAME, doc)
     return doc

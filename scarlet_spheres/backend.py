@@ -23,6 +23,7 @@ from scarlet import atomic
 from scarlet.backend import Backend, CandidateBound, Contact, Contacts, Scene
 from scarlet.cache import ArrayCache
 from scarlet.errors import ConfigError
+from scarlet.meshes import write_placed_meshes
 from scarlet.options import Option, OptionTable
 from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.contact import (
@@ -259,6 +260,11 @@ class SphereBackend(Backend):
             Option("envelope_points_per_sphere", int, 768, "points per sphere of the "
                    "'spheres' porosity envelope", low=8, high=100_000,
                    rule="must be an integer in [8, 100000]"),
+            Option("stl_max_mb", float, 200.0, "largest size of aggregate.stl: each shape is "
+                   "decimated once to its per-particle share", unit="MB", low=0.0,
+                   low_open=True, rule="must be positive (megabytes)"),
+            Option("stl_full_resolution", bool, False, "write every mesh of aggregate.stl at "
+                   "full resolution, whatever the file size"),
         ),
         "The sphere-composite backend (SCARLET-1.0's method).",
         noun="option",
@@ -321,11 +327,17 @@ class SphereBackend(Backend):
     ) -> dict[str, Any]:
         """Write ``aggregate.stl`` (the placed meshes) and ``spheres.csv``.
 
+        ``aggregate.stl`` holds every placed mesh, each shape decimated once so that the
+        file stays within ``stl_max_mb`` megabytes (full resolution where it fits, or
+        always with ``stl_full_resolution = true``).
+
         ``spheres.csv`` has the columns ``x,y,z,r,particle``: one row per sphere in
         world coordinates, ``particle`` = 0 for the core and i for the i-th coating
         particle.
         """
-        facts = dict(super().export(aggregate, bodies, out_dir))
+        budget = None if self.options["stl_full_resolution"] else self.options["stl_max_mb"] * 1e6
+        shapes = {s: b.shape for s, b in bodies.items()}
+        facts = write_placed_meshes(aggregate, shapes, Path(out_dir) / "aggregate.stl", budget)
         blocks = []
         for index, placement in enumerate(aggregate.placements):
             centres, radii = placed_spheres(bodies[placement.shape], placement)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial import ConvexHull
 
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.build import grow
@@ -25,6 +26,33 @@ def test_hull_tracker_matches_a_full_hull_and_keeps_only_hull_vertices():
     full = trimesh.convex.convex_hull(np.vstack(seen))
     assert math.isclose(tracker.volume, full.volume, rel_tol=1e-9)
     assert len(tracker.points) < 1000
+
+
+def test_hull_tracker_after_every_body_equals_the_hull_of_everything_seen():
+    # Bodies of 60 points on small spheres, some inside the hull, some poking out, some
+    # outside it: after each one the volume is the full hull's, and a body inside the
+    # hull reports no point outside it.
+    rng = np.random.default_rng(3)
+    tracker = HullTracker()
+    rebuilds = []
+    rebuild = tracker._rebuild
+    tracker._rebuild = lambda points: rebuilds.append(1) or rebuild(points)
+    seen = []
+    inside_bodies = 0
+    for k in range(60):
+        centre = rng.normal(size=3) * (0.3 if k % 3 == 0 else 1.5)
+        direction = rng.normal(size=(60, 3))
+        body = centre + 0.4 * direction / np.linalg.norm(direction, axis=1, keepdims=True)
+        if k > 4 and not len(tracker.outside(body)):
+            inside_bodies += 1
+        seen.append(body)
+        volume = tracker.add(body)
+        full = trimesh.convex.convex_hull(np.vstack(seen))
+        assert math.isclose(volume, full.volume, rel_tol=1e-9)
+    assert inside_bodies > 5  # the shortcut was taken, and stayed exact
+    assert len(rebuilds) < 10  # most bodies only replaced the facets they see
+    hull = ConvexHull(np.vstack(seen))
+    assert sorted(map(tuple, tracker.points)) == sorted(map(tuple, hull.points[hull.vertices]))
 
 
 def test_hull_tracker_degenerate_points_have_no_volume():
