@@ -25,6 +25,7 @@ from scarlet.errors import ConfigError
 
 if TYPE_CHECKING:
     from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+    from scarlet.print_target import PrintTarget
     from scarlet.shapes import Shape
 
 
@@ -204,12 +205,19 @@ class Backend(ABC):
         return {}
 
     def export(
-        self, aggregate: Aggregate, bodies: Mapping[ShapeSpec, Body], out_dir: Path
+        self,
+        aggregate: Aggregate,
+        bodies: Mapping[ShapeSpec, Body],
+        out_dir: Path,
+        target: PrintTarget | None = None,
     ) -> dict[str, Any]:
         """Write this backend's files for a finished aggregate into ``out_dir``.
 
+        ``target`` is the ``[print]`` table (``None``: its defaults); a backend that
+        writes a print file (``aggregate_print.stl``) follows it, others may ignore it.
         The default writes ``aggregate.stl``: every placed mesh, transformed, in one file
-        (as the paper did). Returns facts to merge into ``metrics.json``.
+        (as the paper did), and no print file. Returns facts to merge into
+        ``metrics.json``.
         """
         from scarlet.meshes import write_placed_meshes
 

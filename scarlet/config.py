@@ -17,6 +17,7 @@ from typing import Any
 
 from scarlet.aggregate import ShapeSpec
 from scarlet.errors import ConfigError
+from scarlet.print_target import PrintTarget
 
 SIZE_KINDS = ("max_length", "equivalent_diameter")
 ORDERS = ("random", "sequential")
@@ -171,6 +172,7 @@ class BuildConfig:
     output: OutputConfig = field(default_factory=OutputConfig)
     backend_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     base_dir: Path = Path(".")
+    print: PrintTarget = field(default_factory=PrintTarget)
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], base_dir: str | Path = ".") -> BuildConfig:
@@ -239,10 +241,11 @@ class BuildConfig:
         placement = _placement_config(_section(doc, "placement"))
         material = _material_config(_section(doc, "material"))
         output = _output_config(_section(doc, "output"))
+        print_target = _print_config(_section(doc, "print"))
 
         installed = available_backends()
         backend_cls = get_backend(placement.backend)
-        known_tables = {"core", "coating", "sizes", "placement", "material", "output"}
+        known_tables = {"core", "coating", "sizes", "placement", "material", "output", "print"}
         options: dict[str, dict[str, Any]] = {}
         for name in doc:
             if name in known_tables:
@@ -260,7 +263,9 @@ class BuildConfig:
                 f"[placement] envelope = {placement.envelope!r}: must be 'auto', 'mesh' "
                 f"or a backend name ({', '.join(installed)})"
             )
-        return cls(core, tuple(coating), sizes, placement, material, output, options, base)
+        return cls(
+            core, tuple(coating), sizes, placement, material, output, options, base, print_target
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved config as a plain document (all defaults filled in)."""
@@ -286,6 +291,7 @@ class BuildConfig:
             "placement": {k: v for k, v in asdict(self.placement).items() if v is not None},
             "material": asdict(self.material),
             "output": asdict(self.output),
+            "print": asdict(self.print),
         }
         doc["sizes"]["values"] = list(self.sizes.values)
         if self.placement.direction is not None:
@@ -409,6 +415,18 @@ def _output_config(table: dict[str, Any]) -> OutputConfig:
         raise ConfigError(f"[{s}] checkpoint_seconds = {every}: must be ≥ 0")
     _no_leftovers(table, s, ["pictures", "checkpoint_seconds"])
     return OutputConfig(pictures, every)
+
+
+def _print_config(table: dict[str, Any]) -> PrintTarget:
+    s, d = "print", PrintTarget
+    target = PrintTarget(
+        size_mm=_take(table, s, "size_mm", d.size_mm, float),
+        min_feature_mm=_take(table, s, "min_feature_mm", d.min_feature_mm, float),
+        enabled=_take(table, s, "enabled", d.enabled, bool),
+        density=_take(table, s, "density", d.density, float),
+    )
+    _no_leftovers(table, s, ["size_mm", "min_feature_mm", "enabled", "density"])
+    return target
 
 
 def read_document(path: str | Path) -> dict[str, Any]:

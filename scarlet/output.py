@@ -62,8 +62,8 @@ def write_outputs(result: BuildResult, out_dir: str | Path) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     result.aggregate.save(out / "placements.json")
     atomic.write_text(out / "history.csv", history_csv(result.history))
-    exported = result.backend.export(result.aggregate, result.bodies, out)
     config = result.config
+    exported = result.backend.export(result.aggregate, result.bodies, out, config.print)
     if config.output.pictures:
         from scarlet.plots import length_unit_label, plot_history, plot_placements
 

@@ -18,6 +18,7 @@ from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.backend import Backend
 from scarlet.cache import ArrayCache
 from scarlet.errors import ConfigError
+from scarlet.print_target import PrintTarget
 from scarlet.shapes import Shape
 from scarlet_exact.body import ExactBody
 from scarlet_exact.decompose import convex_parts
@@ -44,9 +45,11 @@ class ExactBackend(Backend):
         CoACD's random seed (same seed, same parts).
     bond
         Diameter of the neck printed at every contact, as a fraction of the smaller
-        particle's maximum length (default 0.01; 0 leaves touching parts unjoined).
-    decimate
-        Target triangle count per particle mesh for the printable STL (0: keep all).
+        particle's maximum length (default 0.01; 0 leaves touching parts unjoined); never
+        below the print target's minimum feature (``[print] min_feature_mm``).
+
+    The mesh detail of the exported solid follows the print target (``[print]``): see
+    :mod:`scarlet_exact.printable`.
     """
 
     name: ClassVar[str] = "exact"
@@ -57,14 +60,13 @@ class ExactBackend(Backend):
         "max_parts": -1,
         "seed": 0,
         "bond": 0.01,
-        "decimate": 0,
     }
     choices: ClassVar[Mapping[str, tuple[str, ...]]] = {"decomposition": ("coacd", "none")}
 
     @classmethod
     def check_options(cls, options: dict[str, Any]) -> None:
         """Range checks: threshold in [0.01, 1], max_parts -1 or ≥ 1, seed ≥ 0,
-        bond in [0, 1), decimate 0 or ≥ 4."""
+        bond in [0, 1)."""
         checks = [
             ("threshold", 0.01 <= options["threshold"] <= 1.0, "must be in [0.01, 1]"),
             (
@@ -74,11 +76,6 @@ class ExactBackend(Backend):
             ),
             ("seed", options["seed"] >= 0, "must be a non-negative integer"),
             ("bond", 0.0 <= options["bond"] < 1.0, "must be in [0, 1) (0: no bonding necks)"),
-            (
-                "decimate",
-                options["decimate"] == 0 or options["decimate"] >= 4,
-                "must be 0 (off) or a target of at least 4 triangles per particle",
-            ),
         ]
         for key, ok, rule in checks:
             if not ok:
@@ -120,14 +117,20 @@ class ExactBackend(Backend):
         }
 
     def export(
-        self, aggregate: Aggregate, bodies: Mapping[ShapeSpec, ExactBody], out_dir: Path
+        self,
+        aggregate: Aggregate,
+        bodies: Mapping[ShapeSpec, ExactBody],
+        out_dir: Path,
+        target: PrintTarget | None = None,
     ) -> dict[str, Any]:
-        """Write ``aggregate.stl`` as one printable solid; return the print report."""
+        """Write ``aggregate.stl`` (model units) and, unless ``target.enabled`` is false,
+        ``aggregate_print.stl``/``.3mf`` (millimetres) from one printable solid; return
+        the print report."""
         report = export_aggregate(
             aggregate,
             {spec: body.shape for spec, body in bodies.items()},
-            Path(out_dir) / "aggregate.stl",
+            Path(out_dir),
             bond=self.options["bond"],
-            decimate=self.options["decimate"],
+            target=target,
         )
         return {"printable": report.to_dict()}

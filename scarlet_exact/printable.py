@@ -1,26 +1,33 @@
 """One watertight, printable solid from the placed meshes of an aggregate.
 
-The solid is the manifold3d boolean union (``batch_boolean``, ``Add``) of every placed
-mesh. Particles that only touch — the exact backend leaves a gap between zero and the
-contact tolerance — would stay separate bodies or meet in zero-thickness pinch points,
-which a slicer cannot print. With a bond b > 0 every contact gets a neck of real
-thickness: a capsule (the convex hull of two balls) of diameter b × (maximum length of
-the smaller particle), joining the exact closest points of the two surfaces
-(:mod:`scarlet_exact.proximity`). Each ball is centred on a surface point, so it reaches
-into both solids whatever the gap, and the capsule's surface crosses theirs rather than
-running along it. Contacts are the pairs recorded when the aggregate was built plus any
-pair of surfaces closer than the neck diameter.
+One union, two files: ``aggregate.stl`` in model units and ``aggregate_print.stl`` (and
+``aggregate_print.3mf``) in millimetres, scaled so that the longest side of the bounding
+box is the print target's ``size_mm`` (:class:`scarlet.print_target.PrintTarget`).
 
-The report checks the result as a slicer sees the STL (float32 coordinates, vertices at
-the same position merged): every edge shared by exactly two faces with opposite
-orientation (watertight), no vertex shared by parts that only touch (pinch points), one
-connected body; it also gives volume, genus and triangle count, and says in plain words
-why a result is not printable.
+Steps, all driven by the print scale s (mm per model unit) and the printer's minimum
+feature f (mm):
+
+1. **Detail.** Each particle mesh is simplified by manifold3d (a subset of its vertices,
+   every surface moved by less than the tolerance) to ε = f / 20 at print scale: a
+   deviation twenty times below the smallest printable feature, below any slicer's layer
+   and nozzle resolution, so no faceting shows, while a 27Sk21 aggregate at 50 mm drops
+   from 5,120 to a few hundred triangles per particle. One simplified copy is kept per
+   shape and tolerance level (levels a factor √2 apart), shared by its placements.
+2. **Necks.** Every recorded contact, and any pair closer than its neck, gets a capsule
+   of diameter max(bond × smaller maximum length, 1.1 f / s) (:mod:`scarlet_exact.necks`):
+   never below the minimum feature even after the final clean-up moves surfaces by ε.
+3. **Union** in spatial pieces of bounded size (:mod:`scarlet_exact.union`), with its
+   memory estimated first; the particles first (the solid), then the necks (the bond
+   volume is the difference).
+4. **Clean-up.** manifold3d ``simplify`` at ε removes the sliver triangles where necks
+   cross particle faces; the result is checked as a slicer and a mesh checker see it
+   (:mod:`scarlet_exact.mesh_checks`): watertight, no pinch points, one body, no sliver
+   (angle < 1° or area < (f/20)²), no self-intersection (an independent
+   triangle–triangle test at the seams of the union).
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -29,20 +36,32 @@ from typing import Any
 import manifold3d
 import numpy as np
 import trimesh
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import ConvexHull, cKDTree
+from scipy.spatial import ConvexHull
 
-from scarlet import atomic
+from scarlet import progress
 from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.errors import ConfigError, ShapeError
+from scarlet.print_target import PrintTarget
 from scarlet.shapes import Shape, feret_diameter
-from scarlet_exact.proximity import PlacedSurface, Surface, closest_points
+from scarlet_exact import mesh_checks
+from scarlet_exact.necks import Neck, find_necks
+from scarlet_exact.print_files import can_write_3mf, write_3mf, write_stl
+from scarlet_exact.proximity import PlacedSurface, Surface
+from scarlet_exact.union import check_memory, unite
 
-#: Edges shorter than this many float32 steps (at the largest coordinate) are collapsed.
-_STL_ULPS = 4.0
-#: Unit-sphere points whose hull, shifted to both ends, makes a capsule.
-_BALL = np.asarray(trimesh.creation.icosphere(subdivisions=2).vertices, dtype=float)
+#: Surface tolerance of the simplification and clean-up, as a fraction of the minimum
+#: feature (also the sliver-area scale of the checks: area < (f / 20)²).
+TOLERANCE_FRACTION = 1.0 / 20.0
+#: Neck diameter floor over the minimum feature: room for the clean-up's ε on each side.
+NECK_MARGIN = 1.0 + 2.0 * TOLERANCE_FRACTION
+#: Smallest angle of a printable triangle (degrees).
+MIN_ANGLE_DEG = 1.0
+#: Simplification tolerance levels per factor 2 (shared copies per shape).
+_LEVELS_PER_OCTAVE = 2
+
+PRINT_STL = "aggregate_print.stl"
+PRINT_3MF = "aggregate_print.3mf"
+MODEL_STL = "aggregate.stl"
 
 
 @dataclass(frozen=True)
@@ -52,20 +71,33 @@ class PrintReport:
     Attributes
     ----------
     path
-        The STL written (``None`` if nothing was written).
+        ``aggregate.stl`` (model units).
+    print_path, print_3mf
+        ``aggregate_print.stl`` / ``.3mf`` in millimetres (``None`` if not written).
     printable
-        True when the solid is watertight, has no pinch points and is one body.
+        True when the solid is watertight, has no pinch points, slivers or
+        self-intersections and is one body.
     reasons
         Why it is not printable, in plain words (empty when it is).
     watertight
-        Every edge of the STL (merged at equal positions) bounds exactly two faces of
-        opposite orientation.
+        Every edge of the print STL (merged at equal positions) bounds exactly two faces
+        of opposite orientation.
     n_bodies
         Connected bodies in the union.
     pinch_points
         Vertices where parts meet with zero thickness (one position, several vertices).
+    self_intersections
+        Faces crossing another face (independent triangle–triangle test).
+    slivers
+        Triangles with an angle under 1° or an area under (f/20)² at print scale.
     volume
-        Volume of the printed solid (particles, their overlaps counted once, and necks).
+        Volume of the solid in model units³ (particles, overlaps counted once, necks).
+    solid_volume
+        Volume of the union of the particles alone (model units³).
+    bond_volume
+        Volume the necks add: ``volume - solid_volume``.
+    bond_volume_fraction
+        ``bond_volume / solid_volume``.
     genus
         Number of handles (through-holes), summed over the bodies.
     n_triangles
@@ -73,26 +105,39 @@ class PrintReport:
     n_particles
         Meshes united.
     n_bonds
-        Necks added at contacts.
+        Necks added.
     bond
         Neck diameter as a fraction of the smaller particle's maximum length.
     particle_volume
-        Sum of the particle mesh volumes (after decimation).
+        Sum of the (simplified) particle mesh volumes.
     overlap_volume
         Volume where the particle meshes interpenetrate: their volume sum minus the
-        volume of their union (zero for an exact-backend aggregate; positive for a
-        sphere-backend one, where only the spheres touched).
+        solid volume (zero for an exact-backend aggregate; positive for a sphere-backend
+        one, where only the spheres touched).
+    memory_estimate_bytes
+        Peak memory the union was expected to need (estimated before it started).
+    print
+        The print facts: scale (mm per model unit), the target's settings, surface
+        tolerance, printed volume (mm³) and mass (g), neck diameters at print scale
+        (min, median, max) and the particles smaller than the minimum feature.
     notes
-        Changes made on the way (e.g. decimation skipped for a mesh it would break).
+        Remarks on the way.
     """
 
     path: str | None
+    print_path: str | None
+    print_3mf: str | None
     printable: bool
     reasons: tuple[str, ...]
     watertight: bool
     n_bodies: int
     pinch_points: int
+    self_intersections: int
+    slivers: int
     volume: float
+    solid_volume: float
+    bond_volume: float
+    bond_volume_fraction: float
     genus: int
     n_triangles: int
     n_particles: int
@@ -100,6 +145,8 @@ class PrintReport:
     bond: float
     particle_volume: float
     overlap_volume: float
+    memory_estimate_bytes: int
+    print: dict[str, Any]
     notes: tuple[str, ...] = field(default=())
 
     def to_dict(self) -> dict[str, Any]:
@@ -108,6 +155,27 @@ class PrintReport:
         out["reasons"] = list(self.reasons)
         out["notes"] = list(self.notes)
         return out
+
+
+@dataclass(frozen=True)
+class _Base:
+    """One simplified mesh shared by placements: the solid and its search surface."""
+
+    solid: manifold3d.Manifold
+    surface: Surface
+    n_triangles: int
+
+
+@dataclass(frozen=True)
+class _Item:
+    """One particle: its shape key, size (maximum length), and transform."""
+
+    key: Any
+    size: float
+    scale: float
+    rotation: np.ndarray
+    translation: np.ndarray
+    label: str
 
 
 def _solid(vertices: np.ndarray, faces: np.ndarray, label: str) -> manifold3d.Manifold:
@@ -137,253 +205,282 @@ def _solid(vertices: np.ndarray, faces: np.ndarray, label: str) -> manifold3d.Ma
     return solid
 
 
-def _affine(scale: float, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
-    """The 3×4 matrix of ``p -> rotation @ (scale * p) + translation``."""
-    return np.column_stack([scale * np.asarray(rotation, dtype=float), translation])
+def _mesh_arrays(solid: manifold3d.Manifold) -> tuple[np.ndarray, np.ndarray]:
+    mesh = solid.to_mesh64()
+    return np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts, dtype=np.int64)
 
 
-def decimated(
-    vertices: np.ndarray, faces: np.ndarray, target: int, label: str
-) -> tuple[np.ndarray, np.ndarray, str | None]:
-    """Reduce a closed mesh to about ``target`` triangles (quadric edge collapse).
-
-    Returns the new vertices and faces, and a note when the mesh was kept as it was
-    because decimation would have opened it (``None`` otherwise). A mesh already at or
-    below the target is returned unchanged.
-
-    Raises
-    ------
-    ConfigError
-        If the ``fast-simplification`` package is not installed.
-    """
-    if target <= 0 or len(faces) <= target:
-        return vertices, faces, None
-    try:
-        import fast_simplification
-    except ImportError:
-        raise ConfigError(
-            "[exact] decimate needs the fast-simplification package "
-            "(pip install fast-simplification), or set decimate = 0"
-        ) from None
-    points, tri = fast_simplification.simplify(
-        np.asarray(vertices, dtype=np.float64),
-        np.asarray(faces, dtype=np.int64),
-        target_reduction=1.0 - target / len(faces),
-    )
-    mesh = trimesh.Trimesh(points, tri, process=False)
-    if len(tri) >= 4 and mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0:
-        return np.asarray(points, dtype=float), np.asarray(tri, dtype=np.int64), None
-    return vertices, faces, f"{label}: decimation to {target} triangles would open the mesh; kept"
+def _level(tolerance: float, size: float) -> int:
+    """Tolerance level (tolerance ≈ size × 2^(-level / 2), rounded to the finer level)."""
+    return int(np.ceil(-_LEVELS_PER_OCTAVE * np.log2(max(tolerance / size, 1e-12))))
 
 
-def _capsule(a: np.ndarray, b: np.ndarray, radius: float) -> manifold3d.Manifold:
-    """Convex hull of the balls of ``radius`` about ``a`` and ``b``."""
-    ball = radius * _BALL
-    return manifold3d.Manifold.hull_points(np.vstack([ball + a, ball + b]))
+class _Bases:
+    """Simplified copies of each mesh, made on first use and shared by placements."""
+
+    def __init__(self, meshes: Mapping[Any, tuple[manifold3d.Manifold, float]]) -> None:
+        self._meshes = meshes
+        self._made: dict[tuple[Any, int], _Base] = {}
+
+    def get(self, key: Any, tolerance: float) -> _Base:
+        """The mesh of ``key`` simplified to (at most) ``tolerance`` in its own frame."""
+        solid, size = self._meshes[key]
+        level = _level(tolerance, size)
+        if (key, level) not in self._made:
+            simple = solid.simplify(size * 2.0 ** (-level / _LEVELS_PER_OCTAVE))
+            vertices, faces = _mesh_arrays(simple)
+            self._made[key, level] = _Base(simple, Surface(vertices, faces), len(faces))
+        return self._made[key, level]
 
 
-def _near_pairs(surfaces: Sequence[PlacedSurface], reach: np.ndarray) -> set[tuple[int, int]]:
-    """Pairs (i < j) whose bounding spheres are within max(reach_i, reach_j) of each other."""
-    if len(surfaces) < 2:
-        return set()
-    centres = np.array([s.centre for s in surfaces])
-    radii = np.array([s.radius for s in surfaces])
-    hits = cKDTree(centres).query_ball_point(centres, radii + radii.max() + reach.max())
-    counts = np.array([len(h) for h in hits])
-    i = np.repeat(np.arange(len(surfaces)), counts)
-    j = np.fromiter(itertools.chain.from_iterable(hits), dtype=np.int64, count=int(counts.sum()))
-    distance = np.linalg.norm(centres[i] - centres[j], axis=1)
-    keep = (i < j) & (distance <= radii[i] + radii[j] + np.maximum(reach[i], reach[j]))
-    return {(int(a), int(b)) for a, b in zip(i[keep], j[keep], strict=True)}
+def _extent(items: Sequence[_Item], hulls: Mapping[Any, np.ndarray]) -> tuple[float, np.ndarray]:
+    """Longest bounding-box side of the placed particles, and the box's lower corner."""
+    low, high = np.full(3, np.inf), np.full(3, -np.inf)
+    for item in items:
+        world = (item.scale * hulls[item.key]) @ item.rotation.T + item.translation
+        low, high = np.minimum(low, world.min(axis=0)), np.maximum(high, world.max(axis=0))
+    return float((high - low).max()), low
 
 
-def _bridges(
-    surfaces: Sequence[PlacedSurface],
-    sizes: np.ndarray,
-    labels: Sequence[str],
+def _seam_faces(mesh: manifold3d.Mesh, faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """Faces touching a vertex shared by faces of different input solids (the seams of the
+    union, where crossings can be), from manifold3d's per-run provenance."""
+    runs = np.asarray(mesh.run_index, dtype=np.int64) // 3
+    run_of_face = np.repeat(np.arange(len(runs) - 1), np.diff(runs))
+    if len(run_of_face) != len(faces):  # faces changed after the union (float32 merge)
+        return np.arange(len(faces))
+    low = np.full(n_vertices, np.iinfo(np.int64).max)
+    high = np.full(n_vertices, -1)
+    corner_run = np.repeat(run_of_face, 3)
+    np.minimum.at(low, faces.reshape(-1), corner_run)
+    np.maximum.at(high, faces.reshape(-1), corner_run)
+    seam_vertex = low != high
+    return np.flatnonzero(seam_vertex[faces].any(axis=1))
+
+
+def _stats(values: np.ndarray) -> dict[str, float | int]:
+    if len(values) == 0:
+        return {"count": 0, "min": None, "median": None, "max": None}
+    return {
+        "count": len(values),
+        "min": float(values.min()),
+        "median": float(np.median(values)),
+        "max": float(values.max()),
+    }
+
+
+def _export(
+    meshes: Mapping[Any, tuple[manifold3d.Manifold, float]],
+    hulls: Mapping[Any, np.ndarray],
+    items: Sequence[_Item],
     contacts: set[tuple[int, int]],
+    out_dir: Path,
     bond: float,
-) -> list[manifold3d.Manifold]:
-    """Necks for the recorded contacts and for every pair closer than the neck width."""
-    if bond <= 0.0:
-        return []
-    necks = bond * sizes
-    wanted = {pair: np.inf for pair in contacts}
-    for i, j in _near_pairs(surfaces, necks):
-        wanted.setdefault((i, j), float(min(necks[i], necks[j])))
-    solids = []
-    for (i, j), search in sorted(wanted.items()):
-        found = closest_points(
-            surfaces[i], surfaces[j], search, source=f"{labels[i]} / {labels[j]}"
-        )
-        if found is None:
-            continue
-        _, point_i, point_j = found
-        solids.append(_capsule(point_i, point_j, 0.5 * float(min(necks[i], necks[j]))))
-    return solids
-
-
-def stl_surface(
-    vertices: np.ndarray, faces: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The mesh as an STL stores it: float32 coordinates, vertices at equal positions
-    merged, and the triangles that rounding collapsed (two equal corners) dropped.
-
-    A boolean union has sliver edges far shorter than float32 resolution where surfaces
-    cross; rounding collapses them, and the triangles around a collapsed edge vanish.
-
-    Returns
-    -------
-    vertices, faces, merged
-        The float32 vertices, the triangles indexing them, and the indices of the
-        vertices that several input vertices were merged into (the only places where a
-        surface that was a 2-manifold can have become pinched).
-    """
-    rounded = np.ascontiguousarray(vertices, dtype=np.float32)
-    # Rows compared as 12-byte strings: exact float32 equality, faster than axis=0.
-    _, first, inverse, counts = np.unique(
-        rounded.view(np.dtype((np.void, 12))).ravel(),
-        return_index=True,
-        return_inverse=True,
-        return_counts=True,
-    )
-    tri = inverse.reshape(-1)[np.asarray(faces, dtype=np.int64)]
-    keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])
-    return rounded[first], _cancel_fins(tri[keep]), np.flatnonzero(counts > 1)
-
-
-def _cancel_fins(tri: np.ndarray) -> np.ndarray:
-    """Drop pairs of triangles on the same three vertices with opposite orientation.
-
-    Such a pair encloses no volume: it is what remains of a sliver flattened by rounding.
-    """
-    ordered = np.sort(tri, axis=1)
-    _, group, size = np.unique(ordered, axis=0, return_inverse=True, return_counts=True)
-    group = group.reshape(-1)
-    twins = np.flatnonzero(size[group] > 1)
-    if len(twins) == 0:
-        return tri
-    # Orientation: +1 if the triangle is an even permutation of its sorted corners.
-    low = np.argmin(tri[twins], axis=1)
-    sign = np.where(tri[twins, (low + 1) % 3] == ordered[twins, 1], 1, -1)
-    drop = np.zeros(len(tri), dtype=bool)
-    for g in np.unique(group[twins]):  # a handful of groups, not a loop over triangles
-        mine = group[twins] == g
-        members, signs = twins[mine], sign[mine]
-        surplus = int(signs.sum())
-        drop[members] = True
-        drop[members[signs == np.sign(surplus)][: abs(surplus)]] = False
-    return tri[~drop]
-
-
-def surface_defects(
-    faces: np.ndarray, n_vertices: int, suspects: np.ndarray | None = None
-) -> tuple[int, int]:
-    """Defects of a closed surface that a slicer cannot repair unambiguously.
-
-    Parameters
-    ----------
-    faces
-        (M, 3) triangles.
-    n_vertices
-        Number of vertices they index.
-    suspects
-        Vertices to test for pinches (default: all).
-
-    Returns
-    -------
-    bad_edges, pinch_vertices
-        Directed edges without exactly one opposite partner (0 when every edge bounds
-        exactly two faces of opposite orientation: watertight), and vertices whose
-        faces form more than one fan (parts meeting at a point).
-    """
-    tri = np.asarray(faces, dtype=np.int64)
-    n = np.int64(max(n_vertices, 1))
-    start, end = tri.reshape(-1), np.roll(tri, -1, axis=1).reshape(-1)
-    directed = np.sort(start * n + end)
-    repeated = int((directed[1:] == directed[:-1]).sum())
-    reverse = end * n + start
-    found = np.searchsorted(directed, reverse).clip(max=len(directed) - 1)
-    bad_edges = repeated + int((directed[found] != reverse).sum())
-    # The faces around a vertex v form one fan iff its link is connected: join, for every
-    # corner at v, the nodes (v, next corner) and (v, previous corner).
-    previous = np.roll(tri, 1, axis=1).reshape(-1)
-    corners = (
-        np.arange(len(start)) if suspects is None else np.flatnonzero(np.isin(start, suspects))
-    )
-    if len(corners) == 0:
-        return bad_edges, 0
-    keys, node = np.unique(
-        np.concatenate([start[corners] * n + end[corners], start[corners] * n + previous[corners]]),
-        return_inverse=True,
-    )
-    m = len(corners)
-    link = coo_matrix((np.ones(m), (node[:m], node[m:])), shape=(len(keys), len(keys)))
-    _, label = connected_components(link, directed=False)
-    fans = np.unique(np.column_stack([keys // n, label]), axis=0)[:, 0]
-    pinches = int((np.bincount(fans) > 1).sum())
-    return bad_edges, pinches
-
-
-def _unite(
-    particles: Sequence[manifold3d.Manifold],
-    bridges: Sequence[manifold3d.Manifold],
-    path: Path,
-    bond: float,
-    notes: Sequence[str],
+    target: PrintTarget,
 ) -> PrintReport:
-    """Union, check, write the STL atomically, and report."""
-    particle_volume = float(sum(p.volume() for p in particles))
-    union = manifold3d.Manifold.batch_boolean(list(particles), manifold3d.OpType.Add)
-    overlap = max(particle_volume - float(union.volume()), 0.0)
-    if bridges:
-        union = manifold3d.Manifold.batch_boolean([union, *bridges], manifold3d.OpType.Add)
-    # Collapse the union's sliver edges below float32 resolution in double precision,
-    # where manifold3d keeps the surface consistent, before rounding for the STL.
-    reach = max(float(np.abs(np.asarray(union.bounding_box())).max()), 1e-30)
-    union = union.simplify(_STL_ULPS * reach * float(np.finfo(np.float32).eps))
+    """Simplify, bond, unite, clean, check and write (the steps of the module doc)."""
+    extent, _ = _extent(items, hulls)
+    first_scale = target.scale(extent)
+    tolerance = TOLERANCE_FRACTION * target.min_feature_mm / first_scale
+    sizes = np.array([item.size for item in items])
+    # The necks may widen the box a little; size them for the scale it can shrink to.
+    widest = max(NECK_MARGIN * target.min_feature_mm / first_scale, bond * float(sizes.max()))
+    min_neck = NECK_MARGIN * target.min_feature_mm / target.scale(extent + widest)
+
+    bases = _Bases(meshes)
+    placed = [bases.get(item.key, tolerance / item.scale) for item in items]
+    surfaces = [
+        PlacedSurface(base.surface, item.scale, item.rotation, item.translation)
+        for base, item in zip(placed, items, strict=True)
+    ]
+    labels = [item.label for item in items]
+    with progress.task("finding necks", total=None, unit="neck"):
+        necks = find_necks(surfaces, sizes, labels, contacts, bond, min_neck)
+    centres = np.array([s.centre for s in surfaces])
+    del surfaces
+    n_triangles = np.array([base.n_triangles for base in placed])
+    estimate = check_memory(int(n_triangles.sum()) + 320 * len(necks), str(out_dir / MODEL_STL))
+    solids = [
+        base.solid.transform(
+            np.column_stack([item.scale * np.asarray(item.rotation, float), item.translation])
+        )
+        for base, item in zip(placed, items, strict=True)
+    ]
+    particle_volume = float(
+        sum(base.solid.volume() * item.scale**3 for base, item in zip(placed, items, strict=True))
+    )
+    solid = unite(solids, centres, n_triangles)
+    del solids
+    solid_volume = float(solid.volume())
+    union = _with_necks(solid, necks)
+    del solid
+    return _write_and_check(
+        union,
+        necks,
+        out_dir,
+        bond,
+        target,
+        sizes,
+        particle_volume=particle_volume,
+        solid_volume=solid_volume,
+        estimate=estimate,
+        n_particles=len(items),
+    )
+
+
+def _with_necks(solid: manifold3d.Manifold, necks: Sequence[Neck]) -> manifold3d.Manifold:
+    """``solid`` joined with every neck (the necks united among themselves first)."""
+    if not necks:
+        return solid
+    with progress.task("joining necks", total=1, unit="step") as bar:
+        joined = manifold3d.Manifold.batch_boolean(
+            [
+                solid,
+                manifold3d.Manifold.batch_boolean(
+                    [n.solid() for n in necks], manifold3d.OpType.Add
+                ),
+            ],
+            manifold3d.OpType.Add,
+        )
+        joined.num_tri()
+        bar.advance()
+    return joined
+
+
+def _write_and_check(
+    union: manifold3d.Manifold,
+    necks: Sequence[Neck],
+    out_dir: Path,
+    bond: float,
+    target: PrintTarget,
+    sizes: np.ndarray,
+    *,
+    particle_volume: float,
+    solid_volume: float,
+    estimate: int,
+    n_particles: int,
+) -> PrintReport:
+    """Write both files from the one union, check the print file, and report."""
     mesh = union.to_mesh64()
-    vertices, faces, merged = stl_surface(
-        np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts)
+    model_vertices = np.asarray(mesh.vert_properties)[:, :3]
+    model_faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+    low, high = model_vertices.min(axis=0), model_vertices.max(axis=0)
+    scale = target.scale(float((high - low).max()))
+    # One solid: the print file is the model file shifted to the origin and scaled.
+    print_vertices = (model_vertices - low) * scale
+    seams = _seam_faces(mesh, model_faces, len(model_vertices))
+    vertices, faces, merged = mesh_checks.stl_surface(print_vertices, model_faces)
+    bad_edges, pinches = mesh_checks.surface_defects(faces, len(vertices), merged)
+    if len(faces) != len(model_faces):
+        seams = None  # rounding changed the faces: test every face
+    feature = target.min_feature_mm
+    slivers = mesh_checks.sliver_faces(
+        vertices, faces, MIN_ANGLE_DEG, (TOLERANCE_FRACTION * feature) ** 2
+    )
+    crossing = mesh_checks.self_intersections(
+        vertices, faces, 1e-4 * feature * TOLERANCE_FRACTION, seams
     )
     bodies = union.decompose()
-    bad_edges, pinches = surface_defects(faces, len(vertices), merged)
     volume = float(union.volume())
+    reasons = _reasons(len(bodies), bond, bad_edges, pinches, len(slivers), len(crossing), volume)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    header = f"scarlet aggregate, model units, {len(faces)} triangles"
+    model_path = out_dir / MODEL_STL
+    model_v, model_f, _ = mesh_checks.stl_surface(model_vertices, model_faces)
+    write_stl(model_path, model_v, model_f, header)
+    print_path = print_3mf = None
+    if target.enabled:
+        print_path = out_dir / PRINT_STL
+        write_stl(
+            print_path,
+            vertices,
+            faces,
+            f"scarlet aggregate print, millimetres, {scale:.6g} mm per model unit, "
+            f"longest side {target.size_mm:g} mm",
+        )
+        if can_write_3mf():
+            print_3mf = out_dir / PRINT_3MF
+            write_3mf(print_3mf, vertices, faces)
+    neck_mm = np.array([n.diameter for n in necks]) * scale
+    particle_mm = sizes * scale
+    small = np.sort(particle_mm[particle_mm < feature])
+    volume_mm3 = volume * scale**3
+    bond_volume = volume - solid_volume
+    facts = {
+        "file": PRINT_STL if print_path else None,
+        "file_3mf": PRINT_3MF if print_3mf else None,
+        "scale_mm_per_unit": scale,
+        "size_mm": target.size_mm,
+        "min_feature_mm": feature,
+        "surface_tolerance_mm": TOLERANCE_FRACTION * feature,
+        "density_kg_m3": target.density,
+        "volume_mm3": volume_mm3,
+        "mass_g": volume_mm3 * 1e-9 * target.density * 1e3,
+        "neck_diameter_mm": _stats(neck_mm),
+        "too_small": {
+            "count": len(small),
+            "sizes_mm": [float(v) for v in small],
+            "rule": "maximum length below min_feature_mm at print scale (kept, reported)",
+        },
+    }
+    return PrintReport(
+        path=str(model_path),
+        print_path=str(print_path) if print_path else None,
+        print_3mf=str(print_3mf) if print_3mf else None,
+        printable=not reasons,
+        reasons=tuple(reasons),
+        watertight=bad_edges == 0,
+        n_bodies=len(bodies),
+        pinch_points=pinches,
+        self_intersections=len(crossing),
+        slivers=len(slivers),
+        volume=volume,
+        solid_volume=solid_volume,
+        bond_volume=bond_volume,
+        bond_volume_fraction=bond_volume / solid_volume if solid_volume > 0 else 0.0,
+        genus=int(sum(body.genus() for body in bodies)),
+        n_triangles=len(faces),
+        n_particles=n_particles,
+        n_bonds=len(necks),
+        bond=float(bond),
+        particle_volume=particle_volume,
+        overlap_volume=max(particle_volume - solid_volume, 0.0),
+        memory_estimate_bytes=estimate,
+        print=facts,
+    )
+
+
+def _reasons(
+    n_bodies: int,
+    bond: float,
+    bad_edges: int,
+    pinches: int,
+    slivers: int,
+    crossing: int,
+    volume: float,
+) -> list[str]:
+    """Why a print file is not printable, in plain words."""
     reasons = []
-    if len(bodies) > 1:
+    if n_bodies > 1:
         why = (
             "contacts are not bonded (bond = 0)"
             if bond == 0.0
-            else "some particles are joined to nothing"
+            else "some particles touch nothing (no contact closer than the neck diameter)"
         )
-        reasons.append(f"{len(bodies)} separate bodies: {why}")
+        reasons.append(f"{n_bodies} separate bodies: {why}")
     if bad_edges:
         reasons.append(f"not watertight: {bad_edges} edges not shared by exactly two faces")
     if pinches:
         reasons.append(
             f"{pinches} pinch points where parts meet with zero thickness (use a bond > 0)"
         )
+    if slivers:
+        reasons.append(f"{slivers} sliver triangles (an angle under 1° or a tiny area)")
+    if crossing:
+        reasons.append(f"{crossing} self-intersecting faces")
     if not volume > 0.0:
         reasons.append("the solid is empty")
-    with atomic.atomic_path(path) as tmp:
-        trimesh.Trimesh(vertices, faces, process=False).export(tmp, file_type="stl")
-    return PrintReport(
-        path=str(path),
-        printable=not reasons,
-        reasons=tuple(reasons),
-        watertight=bad_edges == 0,
-        n_bodies=len(bodies),
-        pinch_points=pinches,
-        volume=volume,
-        genus=int(sum(body.genus() for body in bodies)),
-        n_triangles=len(faces),
-        n_particles=len(particles),
-        n_bonds=len(bridges),
-        bond=float(bond),
-        particle_volume=particle_volume,
-        overlap_volume=overlap,
-        notes=tuple(notes),
-    )
+    return reasons
 
 
 def _check_bond(bond: float) -> float:
@@ -394,26 +491,26 @@ def _check_bond(bond: float) -> float:
 
 def export_printable(
     meshes: Sequence[trimesh.Trimesh],
-    path: str | Path,
+    out_dir: str | Path,
     bond: float = 0.01,
-    decimate: int = 0,
     contacts: Sequence[tuple[int, int]] = (),
+    target: PrintTarget | None = None,
 ) -> PrintReport:
-    """Unite placed meshes into one STL solid and report whether it is printable.
+    """Unite placed meshes into one solid, write it, and report whether it is printable.
 
     Parameters
     ----------
     meshes
         Closed meshes in world position (e.g. :func:`scarlet.meshes.placed_meshes`).
-    path
-        The STL file to write (atomically).
+    out_dir
+        Folder for ``aggregate.stl`` and the print files (written atomically).
     bond
         Neck diameter at each contact, as a fraction of the smaller particle's maximum
         length; 0 adds no necks.
-    decimate
-        Target triangle count per mesh before the union (0: keep every triangle).
     contacts
         Index pairs of meshes known to touch (they get a neck whatever their gap).
+    target
+        The print target (default: :class:`~scarlet.print_target.PrintTarget`).
 
     Raises
     ------
@@ -421,35 +518,30 @@ def export_printable(
         If a mesh is malformed or manifold3d rejects it (the message names it).
     """
     bond = _check_bond(bond)
-    labels = [f"mesh {k}" for k in range(len(meshes))]
-    solids, surfaces, notes = [], [], []
-    for label, mesh in zip(labels, meshes, strict=True):
-        vertices, faces, note = decimated(
-            np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces), decimate, label
-        )
-        if note:
-            notes.append(note)
-        solids.append(_solid(vertices, faces, label))
-        surfaces.append(PlacedSurface(Surface(vertices, faces), 1.0, np.eye(3), np.zeros(3)))
-    sizes = np.array(
-        [feret_diameter(s.vertices[ConvexHull(s.vertices).vertices]) for s in surfaces]
-    )
+    solids, hulls, items = {}, {}, []
+    for k, mesh in enumerate(meshes):
+        vertices = np.asarray(mesh.vertices, dtype=float)
+        solid = _solid(vertices, np.asarray(mesh.faces), f"mesh {k}")
+        hull = vertices[ConvexHull(vertices).vertices]
+        size = feret_diameter(hull)
+        solids[k], hulls[k] = (solid, size), hull
+        items.append(_Item(k, size, 1.0, np.eye(3), np.zeros(3), f"mesh {k}"))
     pairs = {(min(i, j), max(i, j)) for i, j in contacts if i != j}
-    bridges = _bridges(surfaces, sizes, labels, pairs, bond)
-    return _unite(solids, bridges, Path(path), bond, notes)
+    return _export(solids, hulls, items, pairs, Path(out_dir), bond, target or PrintTarget())
 
 
 def export_aggregate(
     aggregate: Aggregate,
     shapes: Mapping[ShapeSpec, Shape],
-    path: str | Path,
+    out_dir: str | Path,
     bond: float = 0.01,
-    decimate: int = 0,
+    target: PrintTarget | None = None,
 ) -> PrintReport:
-    """Write the printable STL of an aggregate (from any backend) and report on it.
+    """Write the printable files of an aggregate (from any backend) and report on them.
 
-    Each distinct shape is converted (and decimated) once and placed by its transform;
-    the contacts recorded in the placements get necks (see :func:`export_printable`).
+    Each distinct shape is converted once, simplified once per tolerance level, and
+    placed by its transform; the contacts recorded in the placements get necks (see
+    :func:`export_printable` and the module doc).
 
     Parameters
     ----------
@@ -457,41 +549,34 @@ def export_aggregate(
         The placements (e.g. :meth:`Aggregate.load` of a saved output folder).
     shapes
         The loaded shape of every spec used.
-    path, bond, decimate
+    out_dir, bond, target
         As in :func:`export_printable`.
     """
     bond = _check_bond(bond)
-    base: dict[ShapeSpec, tuple[manifold3d.Manifold, Surface]] = {}
-    notes = []
+    solids, hulls = {}, {}
     for spec in aggregate.shapes():
         shape = shapes[spec]
-        vertices, faces, note = decimated(
-            np.asarray(shape.mesh.vertices, dtype=float),
-            np.asarray(shape.mesh.faces),
-            decimate,
-            spec.label,
+        vertices = np.asarray(shape.mesh.vertices, dtype=float)
+        solids[spec] = (_solid(vertices, np.asarray(shape.mesh.faces), shape.source), shape.feret)
+        hulls[spec] = shape.hull_vertices
+    items = [
+        _Item(
+            p.shape,
+            p.scale * shapes[p.shape].feret,
+            p.scale,
+            p.rotation,
+            p.translation,
+            "core" if k == 0 else f"particle {k} ({p.shape.label})",
         )
-        if note:
-            notes.append(note)
-        base[spec] = (_solid(vertices, faces, shape.source), Surface(vertices, faces))
-    solids, surfaces, labels = [], [], []
-    for k, placement in enumerate(aggregate.placements):
-        solid, surface = base[placement.shape]
-        matrix = _affine(placement.scale, placement.rotation, placement.translation)
-        solids.append(solid.transform(matrix))
-        surfaces.append(
-            PlacedSurface(surface, placement.scale, placement.rotation, placement.translation)
-        )
-        labels.append("core" if k == 0 else f"particle {k} ({placement.shape.label})")
-    sizes = np.array([p.scale * shapes[p.shape].feret for p in aggregate.placements])
+        for k, p in enumerate(aggregate.placements)
+    ]
     contacts = {
         (min(k, c), max(k, c))
         for k, placement in enumerate(aggregate.placements)
         for c in placement.contacts
         if c != k and 0 <= c < len(aggregate)
     }
-    bridges = _bridges(surfaces, sizes, labels, contacts, bond)
-    return _unite(solids, bridges, Path(path), bond, notes)
+    return _export(solids, hulls, items, contacts, Path(out_dir), bond, target or PrintTarget())
 
 
 def overlap_volume(meshes: Sequence[trimesh.Trimesh]) -> float:

@@ -35,6 +35,7 @@ from scarlet_spheres.packing import fibonacci_sphere, sphere_packing
 
 if TYPE_CHECKING:
     from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+    from scarlet.print_target import PrintTarget
     from scarlet.shapes import Shape
 
 
@@ -316,15 +317,22 @@ class SphereBackend(Backend):
         return facts
 
     def export(
-        self, aggregate: Aggregate, bodies: Mapping[ShapeSpec, SphereBody], out_dir: Path
+        self,
+        aggregate: Aggregate,
+        bodies: Mapping[ShapeSpec, SphereBody],
+        out_dir: Path,
+        target: PrintTarget | None = None,
     ) -> dict[str, Any]:
         """Write ``aggregate.stl`` (the placed meshes) and ``spheres.csv``.
+
+        No print file: the placed meshes only touch where their spheres did (``scarlet
+        export DIR --backend exact`` makes one); ``target`` is not used.
 
         ``spheres.csv`` has the columns ``x,y,z,r,particle``: one row per sphere in
         world coordinates, ``particle`` = 0 for the core and i for the i-th coating
         particle.
         """
-        facts = dict(super().export(aggregate, bodies, out_dir))
+        facts = dict(super().export(aggregate, bodies, out_dir, target))
         blocks = []
         for index, placement in enumerate(aggregate.placements):
             centres, radii = placed_spheres(bodies[placement.shape], placement)

@@ -1,0 +1,66 @@
+"""The print target: how big the printed aggregate is and what the printer can make.
+
+The ``[print]`` config table (and ``scarlet export --print-size/--min-feature``) is
+engine-level and backend-neutral; :meth:`scarlet.backend.Backend.export` receives it.
+A backend that writes a print file scales the aggregate so that the longest side of its
+bounding box (what a slicer shows) is ``size_mm`` millimetres, and makes every feature
+that holds the print together (the necks at contacts) at least ``min_feature_mm`` wide.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from scarlet.errors import ConfigError
+
+#: Smallest feature of a typical FDM printer (0.4 mm nozzle), the default.
+FDM_MIN_FEATURE_MM = 0.4
+#: Smallest reliable feature of a typical resin (MSLA/SLA) printer.
+RESIN_MIN_FEATURE_MM = 0.1
+#: Density of PLA, the usual FDM material (kg/m³), for the printed mass.
+PLA_DENSITY = 1240.0
+
+
+@dataclass(frozen=True)
+class PrintTarget:
+    """The physical print of an aggregate.
+
+    Attributes
+    ----------
+    size_mm
+        Longest side of the print's bounding box, in millimetres.
+    min_feature_mm
+        The printer's smallest printable feature in millimetres (0.4 for a 0.4 mm FDM
+        nozzle; about 0.1 for a resin printer).
+    enabled
+        Write the print file (``aggregate_print.stl``); ``False`` skips it.
+    density
+        Density of the print material in kg/m³ (PLA 1240; resins about 1100–1200),
+        for the printed mass.
+    """
+
+    size_mm: float = 50.0
+    min_feature_mm: float = FDM_MIN_FEATURE_MM
+    enabled: bool = True
+    density: float = PLA_DENSITY
+
+    def __post_init__(self) -> None:
+        checks = [
+            ("size_mm", self.size_mm, "the print's longest side in millimetres"),
+            ("min_feature_mm", self.min_feature_mm, "the printer's smallest feature in mm"),
+            ("density", self.density, "the print material's density in kg/m³"),
+        ]
+        for key, value, meaning in checks:
+            if not value > 0:
+                raise ConfigError(f"[print] {key} = {value!r}: must be positive ({meaning})")
+        if not self.min_feature_mm < self.size_mm:
+            raise ConfigError(
+                f"[print] min_feature_mm = {self.min_feature_mm}: must be smaller than "
+                f"size_mm = {self.size_mm}"
+            )
+
+    def scale(self, extent: float) -> float:
+        """Millimetres per model unit for an aggregate whose longest side is ``extent``."""
+        if not extent > 0:
+            raise ConfigError("[print] the aggregate has no extent to scale to size_mm")
+        return self.size_mm / extent

@@ -1,0 +1,250 @@
+"""Checks of a print mesh as a slicer and a mesh checker see it.
+
+Independent of the library that built the union (manifold3d): everything here works on
+the triangle arrays as the STL stores them.
+
+* :func:`stl_surface`: float32 coordinates, vertices at equal positions merged.
+* :func:`surface_defects`: edges not shared by exactly two opposite faces (not
+  watertight) and pinch vertices (parts meeting at a point).
+* :func:`sliver_faces`: triangles with an angle or an area below a threshold.
+* :func:`self_intersections`: faces that cross a non-adjacent face, by an exact-sign
+  triangle–triangle test in float64 over candidate pairs from a k-d tree of triangle
+  bounding spheres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+#: Candidate triangle pairs tested at once (bounds the memory of the test).
+_PAIR_BATCH = 500_000
+
+
+def stl_surface(
+    vertices: np.ndarray, faces: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The mesh as an STL stores it: float32 coordinates, vertices at equal positions
+    merged, and the triangles that rounding collapsed (two equal corners) dropped.
+
+    Returns
+    -------
+    vertices, faces, merged
+        The float32 vertices, the triangles indexing them, and the indices of the
+        vertices that several input vertices were merged into (the only places where a
+        surface that was a 2-manifold can have become pinched).
+    """
+    rounded = np.ascontiguousarray(vertices, dtype=np.float32)
+    # Rows compared as 12-byte strings: exact float32 equality, faster than axis=0.
+    _, first, inverse, counts = np.unique(
+        rounded.view(np.dtype((np.void, 12))).ravel(),
+        return_index=True,
+        return_inverse=True,
+        return_counts=True,
+    )
+    tri = inverse.reshape(-1)[np.asarray(faces, dtype=np.int64)]
+    keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])
+    return rounded[first], _cancel_fins(tri[keep]), np.flatnonzero(counts > 1)
+
+
+def _cancel_fins(tri: np.ndarray) -> np.ndarray:
+    """Drop pairs of triangles on the same three vertices with opposite orientation.
+
+    Such a pair encloses no volume: it is what remains of a sliver flattened by rounding.
+    """
+    ordered = np.sort(tri, axis=1)
+    _, group, size = np.unique(ordered, axis=0, return_inverse=True, return_counts=True)
+    group = group.reshape(-1)
+    twins = np.flatnonzero(size[group] > 1)
+    if len(twins) == 0:
+        return tri
+    # Orientation: +1 if the triangle is an even permutation of its sorted corners.
+    low = np.argmin(tri[twins], axis=1)
+    sign = np.where(tri[twins, (low + 1) % 3] == ordered[twins, 1], 1, -1)
+    drop = np.zeros(len(tri), dtype=bool)
+    for g in np.unique(group[twins]):  # a handful of groups, not a loop over triangles
+        mine = group[twins] == g
+        members, signs = twins[mine], sign[mine]
+        surplus = int(signs.sum())
+        drop[members] = True
+        drop[members[signs == np.sign(surplus)][: abs(surplus)]] = False
+    return tri[~drop]
+
+
+def surface_defects(
+    faces: np.ndarray, n_vertices: int, suspects: np.ndarray | None = None
+) -> tuple[int, int]:
+    """Defects of a closed surface that a slicer cannot repair unambiguously.
+
+    Parameters
+    ----------
+    faces
+        (M, 3) triangles.
+    n_vertices
+        Number of vertices they index.
+    suspects
+        Vertices to test for pinches (default: all).
+
+    Returns
+    -------
+    bad_edges, pinch_vertices
+        Directed edges without exactly one opposite partner (0 when every edge bounds
+        exactly two faces of opposite orientation: watertight), and vertices whose
+        faces form more than one fan (parts meeting at a point).
+    """
+    tri = np.asarray(faces, dtype=np.int64)
+    n = np.int64(max(n_vertices, 1))
+    start, end = tri.reshape(-1), np.roll(tri, -1, axis=1).reshape(-1)
+    directed = np.sort(start * n + end)
+    repeated = int((directed[1:] == directed[:-1]).sum())
+    reverse = end * n + start
+    found = np.searchsorted(directed, reverse).clip(max=len(directed) - 1)
+    bad_edges = repeated + int((directed[found] != reverse).sum())
+    # The faces around a vertex v form one fan iff its link is connected: join, for every
+    # corner at v, the nodes (v, next corner) and (v, previous corner).
+    previous = np.roll(tri, 1, axis=1).reshape(-1)
+    corners = (
+        np.arange(len(start)) if suspects is None else np.flatnonzero(np.isin(start, suspects))
+    )
+    if len(corners) == 0:
+        return bad_edges, 0
+    keys, node = np.unique(
+        np.concatenate([start[corners] * n + end[corners], start[corners] * n + previous[corners]]),
+        return_inverse=True,
+    )
+    m = len(corners)
+    link = coo_matrix((np.ones(m), (node[:m], node[m:])), shape=(len(keys), len(keys)))
+    _, label = connected_components(link, directed=False)
+    fans = np.unique(np.column_stack([keys // n, label]), axis=0)[:, 0]
+    pinches = int((np.bincount(fans) > 1).sum())
+    return bad_edges, pinches
+
+
+def sliver_faces(
+    vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, min_area: float
+) -> np.ndarray:
+    """Indices of the triangles with an angle below ``min_angle_deg`` or an area below
+    ``min_area`` (in the units of ``vertices`` squared)."""
+    tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    edges = np.roll(tri, -1, axis=1) - tri  # edge k runs from corner k to corner k+1
+    cross = np.cross(edges[:, 0], edges[:, 1])
+    twice_area = np.linalg.norm(cross, axis=1)
+    lengths = np.linalg.norm(edges, axis=2)
+    # sin(angle at corner k) = 2A / (|edge k| |edge k-1|); the smallest angle is opposite
+    # the shortest edge, so the smallest sine is the one between the two longest edges.
+    longest = np.sort(lengths, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sine = twice_area / (longest[:, 1] * longest[:, 2])
+    thin = ~(sine >= np.sin(np.radians(min_angle_deg)))
+    return np.flatnonzero(thin | (0.5 * twice_area < min_area))
+
+
+def _candidate_pairs(tri: np.ndarray, subset: np.ndarray) -> np.ndarray:
+    """Pairs (i < j) of triangles, one of them in ``subset``, whose bounding spheres
+    (about the centroid) overlap; searched per size class so that a few large triangles
+    do not widen every search."""
+    centre = tri.mean(axis=1)
+    radius = np.linalg.norm(tri - centre[:, None, :], axis=2).max(axis=1)
+    level = np.floor(np.log2(np.maximum(radius, radius.max() * 1e-6))).astype(np.int64)
+    in_subset = np.zeros(len(tri), dtype=bool)
+    in_subset[subset] = True
+    blocks = [np.zeros((0, 2), dtype=np.int64)]
+    classes = [np.flatnonzero(level == value) for value in np.unique(level)]
+    for members_b in classes:
+        tree_b = cKDTree(centre[members_b])
+        for members_a in classes:
+            queries = members_a[in_subset[members_a]]
+            if len(queries) == 0:
+                continue
+            reach = radius[queries].max() + radius[members_b].max()
+            hits = cKDTree(centre[queries]).sparse_distance_matrix(
+                tree_b, reach, output_type="ndarray"
+            )
+            i, j = queries[hits["i"]], members_b[hits["j"]]
+            close = np.linalg.norm(centre[i] - centre[j], axis=1) <= radius[i] + radius[j]
+            blocks.append(np.column_stack([np.minimum(i, j), np.maximum(i, j)])[close])
+    pairs = np.unique(np.vstack(blocks), axis=0)
+    return pairs[pairs[:, 0] != pairs[:, 1]]
+
+
+def _plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndarray, ...]:
+    """Signed distances of ``other``'s corners to the planes of ``tri`` (zeroed within
+    ``tol``), and whether they leave ``other`` strictly on one side."""
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    distance = np.einsum("pkd,pd->pk", other - tri[:, None, 0], normal)
+    distance[np.abs(distance) <= tol] = 0.0
+    # Strictly on one side, or lying in the plane (touching, not crossing: a closed
+    # union has no coplanar faces that overlap in area).
+    one_side = (distance > 0).all(axis=1) | (distance < 0).all(axis=1) | (distance == 0).all(axis=1)
+    return normal, distance, one_side
+
+
+def _interval(tri: np.ndarray, distance: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Interval of the line ``axis`` covered by each triangle where it meets the other
+    triangle's plane (its corners on the plane and its edges crossing it)."""
+    ends = np.roll(tri, -1, axis=1)
+    d_end = np.roll(distance, -1, axis=1)
+    crosses = distance * d_end < 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(crosses, distance / (distance - d_end), 0.0)
+    points = np.concatenate([tri, tri + t[..., None] * (ends - tri)], axis=1)
+    valid = np.concatenate([distance == 0, crosses], axis=1)
+    position = np.einsum("pkd,pd->pk", points, axis)
+    low = np.where(valid, position, np.inf).min(axis=1)
+    high = np.where(valid, position, -np.inf).max(axis=1)
+    return np.column_stack([low, high])
+
+
+def _crossing(first: np.ndarray, second: np.ndarray, tol: float) -> np.ndarray:
+    """Which triangle pairs (P, 3, 3) cross each other by more than ``tol``."""
+    normal_1, distance_2, apart_2 = _plane_side(first, second, tol)
+    normal_2, distance_1, apart_1 = _plane_side(second, first, tol)
+    axis = np.cross(normal_1, normal_2)
+    length = np.linalg.norm(axis, axis=1)
+    skew = length > 1e-9
+    hit = ~(apart_1 | apart_2) & skew
+    axis = axis / np.where(skew, length, 1.0)[:, None]
+    span_1 = _interval(first, distance_1, axis)
+    span_2 = _interval(second, distance_2, axis)
+    overlap = np.minimum(span_1[:, 1], span_2[:, 1]) - np.maximum(span_1[:, 0], span_2[:, 0])
+    return hit & (overlap > tol)
+
+
+def self_intersections(
+    vertices: np.ndarray, faces: np.ndarray, tol: float, subset: np.ndarray | None = None
+) -> np.ndarray:
+    """Indices of the faces that cross another face sharing no vertex with them.
+
+    Parameters
+    ----------
+    vertices, faces
+        The closed mesh (float64 is used whatever the input).
+    tol
+        Distances below this count as touching, not crossing (far below the print
+        resolution, far above float32 rounding).
+    subset
+        Test only the pairs with at least one face among these (default: all faces),
+        e.g. the faces near the seams of a union.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted indices of the self-intersecting faces (empty for a clean mesh).
+    """
+    tri_index = np.asarray(faces, dtype=np.int64)
+    tri = np.asarray(vertices, dtype=np.float64)[tri_index]
+    if len(tri) < 2:
+        return np.zeros(0, dtype=np.int64)
+    pairs = _candidate_pairs(tri, np.arange(len(tri)) if subset is None else subset)
+    shared = (tri_index[pairs[:, 0]][:, :, None] == tri_index[pairs[:, 1]][:, None, :]).any(
+        axis=(1, 2)
+    )
+    pairs = pairs[~shared]
+    bad = [
+        chunk[_crossing(tri[chunk[:, 0]], tri[chunk[:, 1]], tol)]
+        for chunk in np.array_split(pairs, max(1, -(-len(pairs) // _PAIR_BATCH)))
+    ]
+    return np.unique(np.concatenate([b.reshape(-1) for b in bad]))

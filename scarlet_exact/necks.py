@@ -1,0 +1,117 @@
+"""Bonding necks that hold a printed aggregate together.
+
+Particles that only touch (the exact backend leaves a gap between zero and the contact
+tolerance) would print as loose grains. Every contact gets a neck: a capsule (the convex
+hull of two balls) joining the exact closest points of the two surfaces
+(:mod:`scarlet_exact.proximity`). Each ball is centred on a surface point, so it reaches
+into both solids whatever the gap, and its cross-section where the surfaces meet is the
+neck diameter. Contacts are the pairs recorded when the aggregate was built plus any pair
+of surfaces closer than the neck diameter.
+
+The diameter is the larger of ``bond`` × (maximum length of the smaller particle) and
+the smallest diameter the printer can make (given in model units by the caller): no
+thinner than printable, no thicker than asked.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import manifold3d
+import numpy as np
+import trimesh
+from scipy.spatial import ConvexHull, cKDTree
+
+from scarlet_exact.proximity import PlacedSurface, closest_points
+
+
+def _unit_ball() -> np.ndarray:
+    """Icosphere points scaled so that their hull contains the unit ball (its faces are
+    at distance ≥ 1 from the centre): a capsule is never thinner than asked."""
+    points = np.asarray(trimesh.creation.icosphere(subdivisions=2).vertices, dtype=float)
+    inradius = float(-ConvexHull(points).equations[:, 3].max())
+    return points / inradius
+
+
+_BALL = _unit_ball()
+
+
+@dataclass(frozen=True)
+class Neck:
+    """A neck between particles ``i`` and ``j``: a capsule of ``diameter`` from the
+    closest point ``a`` on i's surface to the closest point ``b`` on j's."""
+
+    i: int
+    j: int
+    a: np.ndarray
+    b: np.ndarray
+    diameter: float
+
+    def solid(self) -> manifold3d.Manifold:
+        """The capsule as a closed solid; a single ball about the midpoint when the gap is
+        under half the diameter (it still reaches a quarter diameter into both solids,
+        and a hull of two nearly coincident balls would be all sliver triangles)."""
+        ball = 0.5 * self.diameter * _BALL
+        if np.linalg.norm(self.b - self.a) < 0.5 * self.diameter:
+            return manifold3d.Manifold.hull_points(ball + 0.5 * (self.a + self.b))
+        return manifold3d.Manifold.hull_points(np.vstack([ball + self.a, ball + self.b]))
+
+
+def near_pairs(surfaces: Sequence[PlacedSurface], reach: np.ndarray) -> set[tuple[int, int]]:
+    """Pairs (i < j) whose bounding spheres are within max(reach_i, reach_j) of each other."""
+    if len(surfaces) < 2:
+        return set()
+    centres = np.array([s.centre for s in surfaces])
+    radii = np.array([s.radius for s in surfaces])
+    hits = cKDTree(centres).query_ball_point(centres, radii + radii.max() + reach.max())
+    counts = np.array([len(h) for h in hits])
+    i = np.repeat(np.arange(len(surfaces)), counts)
+    j = np.fromiter(itertools.chain.from_iterable(hits), dtype=np.int64, count=int(counts.sum()))
+    distance = np.linalg.norm(centres[i] - centres[j], axis=1)
+    keep = (i < j) & (distance <= radii[i] + radii[j] + np.maximum(reach[i], reach[j]))
+    return {(int(a), int(b)) for a, b in zip(i[keep], j[keep], strict=True)}
+
+
+def find_necks(
+    surfaces: Sequence[PlacedSurface],
+    sizes: np.ndarray,
+    labels: Sequence[str],
+    contacts: set[tuple[int, int]],
+    bond: float,
+    min_diameter: float,
+) -> list[Neck]:
+    """The necks of an aggregate: recorded contacts and every pair closer than its neck.
+
+    Parameters
+    ----------
+    surfaces
+        The placed particle surfaces (as they will be printed).
+    sizes
+        Maximum length of each particle.
+    labels
+        Names for error messages.
+    contacts
+        Index pairs (i < j) recorded as touching (they get a neck whatever their gap).
+    bond
+        Neck diameter as a fraction of the smaller particle's maximum length; 0 adds no
+        necks at all.
+    min_diameter
+        Smallest neck diameter (the printer's minimum feature, in model units).
+    """
+    if bond <= 0.0:
+        return []
+    own = np.maximum(bond * np.asarray(sizes, dtype=float), min_diameter)
+    wanted = {pair: np.inf for pair in contacts}
+    for i, j in near_pairs(surfaces, own):
+        wanted.setdefault((i, j), float(min(own[i], own[j])))
+    necks = []
+    for (i, j), search in sorted(wanted.items()):
+        found = closest_points(
+            surfaces[i], surfaces[j], search, source=f"{labels[i]} / {labels[j]}"
+        )
+        if found is not None:
+            _, point_i, point_j = found
+            necks.append(Neck(i, j, point_i, point_j, float(min(own[i], own[j]))))
+    return necks

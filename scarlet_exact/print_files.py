@@ -1,0 +1,64 @@
+"""Writing the aggregate's solid: binary STL with a header that states the unit, and 3MF.
+
+STL has no unit field; slicers assume millimetres. The 80-byte header says what the
+coordinates are (e.g. ``scarlet aggregate print, millimetres, 0.0587 mm per model
+unit``). 3MF carries its unit (millimetre) in the file; it is written with trimesh's
+3MF exporter when lxml, which it needs, is installed.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from scarlet import atomic
+
+_STL_FACET = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def write_stl(path: Path, vertices: np.ndarray, faces: np.ndarray, header: str) -> None:
+    """Write a binary STL atomically, with ``header`` (ASCII, cut to 80 bytes).
+
+    Parameters
+    ----------
+    path
+        Destination.
+    vertices, faces
+        The mesh (float32 coordinates are what the file stores).
+    header
+        Text for the 80-byte header; must not start with ``solid`` (that marks ASCII STL).
+    """
+    if header.lower().startswith("solid"):
+        raise ValueError("an STL header starting with 'solid' reads as ASCII STL")
+    corners = np.asarray(vertices, dtype=np.float32)[np.asarray(faces, dtype=np.int64)]
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    length = np.linalg.norm(normal, axis=1, keepdims=True)
+    facets = np.zeros(len(corners), dtype=_STL_FACET)
+    facets["normal"] = normal / np.where(length > 0, length, 1.0)
+    facets["corners"] = corners
+    with atomic.atomic_path(path) as tmp, open(tmp, "wb") as out:
+        out.write(header.encode("ascii", "replace")[:80].ljust(80, b" "))
+        out.write(np.uint32(len(facets)).tobytes())
+        out.write(facets.tobytes())
+
+
+def can_write_3mf() -> bool:
+    """Whether the 3MF writer (trimesh with lxml) is available."""
+    try:
+        import lxml.etree  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def write_3mf(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
+    """Write a 3MF file (unit: millimetre) atomically; ``vertices`` in millimetres."""
+    import trimesh
+    from trimesh.exchange.threemf import export_3MF
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    data = export_3MF(mesh, compression=zipfile.ZIP_DEFLATED)
+    with atomic.atomic_path(path) as tmp:
+        Path(tmp).write_bytes(data)

@@ -1,0 +1,133 @@
+"""The boolean union of many placed solids, in spatial pieces of bounded size.
+
+One ``batch_boolean`` over thousands of particles evaluates the whole CSG tree at once
+and holds every particle's world mesh with all intermediate results (24 GB for 5,210
+particles of 5,120 triangles). Here the particles are sorted along a Z-order (Morton)
+curve of their centres, so that consecutive particles are neighbours in space, and cut
+into pieces of at most ``budget`` triangles. Each piece is united and evaluated on its
+own (its world meshes exist only while it is united); the pieces are then merged
+pairwise along the same curve, neighbour with neighbour, so that every merge joins two
+touching regions and the seam work stays small. Progress is shown per piece.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import manifold3d
+import numpy as np
+
+from scarlet import progress
+from scarlet.errors import ScarletError
+
+#: Triangles per piece united in one go.
+PIECE_TRIANGLES = 200_000
+#: Peak bytes per triangle of the result, measured for manifold3d unions of placed
+#: particles (pieces, their merge and the mesh copied out for writing).
+BYTES_PER_TRIANGLE = 900
+
+
+def morton_order(points: np.ndarray) -> np.ndarray:
+    """Indices that sort ``points`` (N, 3) along a Z-order curve of 2^10 cells per axis."""
+    points = np.asarray(points, dtype=float)
+    low, span = points.min(axis=0), np.ptp(points, axis=0).max()
+    cells = ((points - low) / (span if span > 0 else 1.0) * 1023).astype(np.uint64)
+    code = np.zeros(len(points), dtype=np.uint64)
+    for bit in range(10):
+        for axis in range(3):
+            code |= ((cells[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + axis)
+    return np.argsort(code, kind="stable")
+
+
+def estimated_bytes(n_triangles: int) -> int:
+    """Peak memory the union of solids with ``n_triangles`` in total is expected to use."""
+    return int(BYTES_PER_TRIANGLE * n_triangles)
+
+
+def available_bytes() -> int | None:
+    """Memory the system can still give (``MemAvailable``), or ``None`` if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as info:
+            for line in info:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
+def check_memory(n_triangles: int, what: str) -> int:
+    """Estimate the union's memory; refuse clearly if the machine cannot give it.
+
+    Returns
+    -------
+    int
+        The estimate in bytes.
+
+    Raises
+    ------
+    ScarletError
+        If the estimate exceeds the available memory.
+    """
+    need = estimated_bytes(n_triangles)
+    free = available_bytes()
+    if free is not None and need > free:
+        raise ScarletError(
+            f"{what}: the union of {n_triangles:,} triangles needs about "
+            f"{need / 2**30:.1f} GB but only {free / 2**30:.1f} GB are free; print smaller "
+            "([print] size_mm) or coarser ([print] min_feature_mm), or set [print] "
+            "enabled = false with [exact] bond = 0 to skip the union"
+        )
+    return need
+
+
+def _evaluated(solid: manifold3d.Manifold) -> manifold3d.Manifold:
+    """Force manifold3d's lazy CSG tree to be computed now (and its inputs released)."""
+    solid.num_tri()
+    return solid
+
+
+def unite(
+    solids: Sequence[manifold3d.Manifold],
+    centres: np.ndarray,
+    triangles: np.ndarray,
+    budget: int = PIECE_TRIANGLES,
+    description: str = "uniting particles",
+) -> manifold3d.Manifold:
+    """The union of ``solids`` computed in spatial pieces of at most ``budget`` triangles.
+
+    Parameters
+    ----------
+    solids
+        The solids (transformed manifold3d objects are cheap until evaluated).
+    centres
+        A point of each solid (N, 3), for the spatial order.
+    triangles
+        Triangle count of each solid.
+    budget
+        Triangles per piece.
+    description
+        Progress bar label.
+    """
+    if len(solids) == 0:
+        return manifold3d.Manifold()
+    order = morton_order(centres)
+    cumulative = np.cumsum(np.asarray(triangles, dtype=np.int64)[order])
+    cut = np.flatnonzero(np.diff(cumulative // max(budget, 1)) > 0) + 1
+    chunks = np.split(order, cut)
+    with progress.task(description, total=2 * len(chunks) - 1, unit="piece") as bar:
+        pieces = []
+        for chunk in chunks:
+            pieces.append(
+                _evaluated(
+                    manifold3d.Manifold.batch_boolean(
+                        [solids[k] for k in chunk], manifold3d.OpType.Add
+                    )
+                )
+            )
+            bar.advance()
+        while len(pieces) > 1:
+            merged = [_evaluated(pieces[k] + pieces[k + 1]) for k in range(0, len(pieces) - 1, 2)]
+            bar.advance(len(merged))
+            pieces = merged + pieces[len(merged) * 2 :]
+    return pieces[0]
