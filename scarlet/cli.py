@@ -239,8 +239,13 @@ def _configure_export(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--bond", type=float, help="exact backend: bonding neck size")
     p.add_argument(
-        "--decimate", type=int, help="exact backend: triangles per particle before union"
-    )
+        "--print-size", type=float, metavar="MM",
+        help="longest side of the print in mm ([print] size_mm, default 50)",
+    )  # fmt: skip
+    p.add_argument(
+        "--min-feature", type=float, metavar="MM",
+        help="printer's smallest feature in mm ([print] min_feature_mm: 0.4 FDM, 0.1 resin)",
+    )  # fmt: skip
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="backend option")
 
 
@@ -250,10 +255,15 @@ def _run_export(args: argparse.Namespace) -> int:
     options = _key_values(args.set, "--set")
     if args.bond is not None:
         options["bond"] = args.bond
-    if args.decimate is not None:
-        options["decimate"] = args.decimate
+    settings = {"size_mm": args.print_size, "min_feature_mm": args.min_feature}
     out = args.out or args.folder / f"export-{args.backend}"
-    report = export_folder(args.folder, args.backend, options, out)
+    report = export_folder(
+        args.folder,
+        args.backend,
+        options,
+        out,
+        {key: value for key, value in settings.items() if value is not None},
+    )
     print(_format_report(report))
     print(f"files in {out}/")
     return 0

@@ -16,6 +16,7 @@ from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.envelope import EnvelopePoints
 from scarlet.errors import ScarletError
 from scarlet.metrics import evaluate
+from scarlet.print_target import PrintTarget
 from scarlet.registry import available_backends, get_backend
 from scarlet.shapes import Shape, load_shape
 
@@ -76,20 +77,27 @@ def evaluate_folder(
 
 
 def export_folder(
-    folder: str | Path, backend: str, options: Mapping[str, Any], out_dir: str | Path
+    folder: str | Path,
+    backend: str,
+    options: Mapping[str, Any],
+    out_dir: str | Path,
+    print_settings: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run ``backend``'s export on a saved aggregate, writing into ``out_dir``.
 
     For example the exact backend's printable STL of an aggregate grown by the sphere
-    backend. The report is also written to ``out_dir/export.json``.
+    backend. ``print_settings`` override fields of the saved ``[print]`` table (e.g.
+    ``{"size_mm": 80}``). The report is also written to ``out_dir/export.json``.
     """
     aggregate, config, shapes = load_saved(folder)
+    saved_print = config.get("print") if isinstance(config.get("print"), dict) else {}
+    target = PrintTarget(**{**saved_print, **(print_settings or {})})
     cls = get_backend(backend)
     saved_options = config.get(backend, {}) if isinstance(config.get(backend), dict) else {}
     instance = cls({**saved_options, **options})
     bodies = {spec: instance.prepare(shape) for spec, shape in shapes.items()}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    report = instance.export(aggregate, bodies, out)
+    report = instance.export(aggregate, bodies, out, target)
     atomic.write_json(out / "export.json", report)
     return report

@@ -345,7 +345,10 @@ def closed_mesh(
         notes.append(f"re-wound {n_flipped} triangles so that all normals point outward")
     check_bodies_disjoint(vertices, faces, body, volumes, source)
     if len(volumes) > 1:
-        notes.append(f"{len(volumes)} separate bodies")
+        from scarlet.mesh_fusion import fuse_bodies
+
+        vertices, faces, note = fuse_bodies(vertices, faces, body, source)
+        notes.append(note)
     return trimesh.Trimesh(vertices=vertices, faces=faces, process=False), tuple(notes)
 
 

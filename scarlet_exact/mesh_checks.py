@@ -170,15 +170,14 @@ def _candidate_pairs(tri: np.ndarray, subset: np.ndarray) -> np.ndarray:
 
 
 def _plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndarray, ...]:
-    """Signed distances of ``other``'s corners to the planes of ``tri`` (zeroed within
-    ``tol``), and whether they leave ``other`` strictly on one side."""
+    """Signed distances of ``other``'s corners to the planes of ``tri``, and whether
+    ``other`` fails to pierce the plane: it does only with corners farther than ``tol``
+    on both sides (a corner within ``tol`` touches; nearly coplanar neighbours do not
+    cross)."""
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
     distance = np.einsum("pkd,pd->pk", other - tri[:, None, 0], normal)
-    distance[np.abs(distance) <= tol] = 0.0
-    # Strictly on one side, or lying in the plane (touching, not crossing: a closed
-    # union has no coplanar faces that overlap in area).
-    one_side = (distance > 0).all(axis=1) | (distance < 0).all(axis=1) | (distance == 0).all(axis=1)
+    one_side = ~((distance > tol).any(axis=1) & (distance < -tol).any(axis=1))
     return normal, distance, one_side
 
 

@@ -30,7 +30,7 @@ from scarlet_exact.proximity import PlacedSurface, closest_points
 def _unit_ball() -> np.ndarray:
     """Icosphere points scaled so that their hull contains the unit ball (its faces are
     at distance ≥ 1 from the centre): a capsule is never thinner than asked."""
-    points = np.asarray(trimesh.creation.icosphere(subdivisions=2).vertices, dtype=float)
+    points = np.asarray(trimesh.creation.icosphere(subdivisions=1).vertices, dtype=float)
     inradius = float(-ConvexHull(points).equations[:, 3].max())
     return points / inradius
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 import pytest
@@ -11,17 +10,13 @@ import trimesh
 from exact_support import ELLIPSOID, SPHERE, grow
 
 from scarlet.aggregate import Aggregate, Placement, ShapeSpec
-from scarlet.errors import ConfigError, ShapeError
+from scarlet.errors import ShapeError
 from scarlet.meshes import placed_meshes
+from scarlet.print_target import PrintTarget
 from scarlet.shapes import load_shape
 from scarlet_exact.backend import ExactBackend
-from scarlet_exact.printable import (
-    export_aggregate,
-    export_printable,
-    overlap_volume,
-    stl_surface,
-    surface_defects,
-)
+from scarlet_exact.mesh_checks import self_intersections, stl_surface, surface_defects
+from scarlet_exact.printable import export_aggregate, export_printable, overlap_volume
 
 
 @pytest.fixture(scope="module")
@@ -55,45 +50,106 @@ def _reload(path) -> trimesh.Trimesh:
     return trimesh.load(path, file_type="stl")
 
 
+def assert_print_ready(report, folder, target: PrintTarget) -> None:
+    """What a lab checks: one closed body, no self-intersection (our own test and
+    MeshLab's, when installed), every neck at least the minimum feature at print scale,
+    the print's longest side equal to size_mm, and volume = solid + bond volume."""
+    assert report.printable, report.reasons
+    assert report.watertight and report.n_bodies == 1 and report.pinch_points == 0
+    assert report.self_intersections == 0
+    facts = report.print
+    assert facts["neck_diameter_mm"]["min"] >= target.min_feature_mm
+    assert report.volume == pytest.approx(report.solid_volume + report.bond_volume, rel=1e-12)
+    assert 0.0 <= report.bond_volume_fraction < 0.5
+    stl = _reload(folder / "aggregate_print.stl")
+    assert stl.is_watertight and stl.is_winding_consistent and stl.volume > 0
+    assert len(stl.split(only_watertight=False)) == 1
+    assert np.ptp(stl.vertices, axis=0).max() == pytest.approx(target.size_mm, rel=1e-5)
+    assert stl.volume == pytest.approx(facts["volume_mm3"], rel=1e-4)
+    scale = facts["scale_mm_per_unit"]
+    solid_mm3 = (report.solid_volume + report.bond_volume) * scale**3
+    assert stl.volume == pytest.approx(solid_mm3, rel=1e-4)
+    model = _reload(folder / "aggregate.stl")  # the same solid in model units
+    assert model.volume * scale**3 == pytest.approx(stl.volume, rel=1e-4)
+    header = (folder / "aggregate_print.stl").read_bytes()[:80].decode("ascii")
+    assert "millimetres" in header and f"{scale:.6g} mm per model unit" in header
+    vertices, faces, _ = stl_surface(stl.vertices, stl.faces)
+    assert len(self_intersections(vertices, faces, 1e-6)) == 0
+    try:
+        import pymeshlab
+    except ImportError:
+        return
+    meshes = pymeshlab.MeshSet()
+    meshes.add_mesh(pymeshlab.Mesh(np.asarray(vertices, float), np.asarray(faces, np.int32)))
+    meshes.compute_selection_by_self_intersections_per_face()
+    assert meshes.current_mesh().selected_face_number() == 0
+
+
 def test_coated_aggregate_prints_as_one_watertight_body(coated, tmp_path) -> None:
     aggregate, shapes = coated
-    report = export_aggregate(aggregate, shapes, tmp_path / "aggregate.stl")
-    assert report.printable, report.reasons
-    assert report.reasons == ()
-    assert report.watertight and report.n_bodies == 1 and report.pinch_points == 0
+    target = PrintTarget(size_mm=40.0, min_feature_mm=0.4)
+    report = export_aggregate(aggregate, shapes, tmp_path, target=target)
+    assert_print_ready(report, tmp_path, target)
     assert report.n_particles == 101
     assert report.n_bonds >= 100  # every particle recorded at least one contact
     solid = sum(shapes[p.shape].volume * p.scale**3 for p in aggregate.placements)
-    assert report.particle_volume == pytest.approx(solid, rel=1e-5)
+    # Simplified to 0.02 mm at print scale: the particles lose a little volume.
+    assert report.particle_volume == pytest.approx(solid, rel=0.02)
     assert report.overlap_volume < 1e-6 * solid  # exact contact: the meshes only touch
-    # The necks add a little volume, never take any away.
-    assert solid * (1 - 1e-6) <= report.volume <= solid * 1.01
-    stl = _reload(tmp_path / "aggregate.stl")
-    assert stl.is_watertight and stl.is_winding_consistent
-    assert len(stl.split(only_watertight=False)) == 1
-    assert len(stl.faces) == report.n_triangles
-    assert stl.volume == pytest.approx(report.volume, rel=1e-5)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "aggregate.stl",
+        "aggregate_print.3mf",
+        "aggregate_print.stl",
+    ]
+    facts = report.print
+    assert facts["mass_g"] == pytest.approx(facts["volume_mm3"] * 1e-3 * 1.24, rel=1e-9)
+    assert facts["too_small"]["count"] == 0
+
+
+def test_print_disabled_writes_only_the_model_file(touching_pair, tmp_path) -> None:
+    aggregate, shapes = touching_pair
+    report = export_aggregate(aggregate, shapes, tmp_path, target=PrintTarget(enabled=False))
+    assert report.print_path is None and report.n_bodies == 1
     assert [p.name for p in tmp_path.iterdir()] == ["aggregate.stl"]
+
+
+def test_particles_below_the_minimum_feature_are_reported(coated, tmp_path) -> None:
+    aggregate, shapes = coated
+    small = Aggregate(aggregate.core, aggregate.particles[:10])
+    target = PrintTarget(size_mm=2.5, min_feature_mm=0.4)
+    report = export_aggregate(small, shapes, tmp_path, target=target)
+    too_small = report.print["too_small"]
+    sizes = [p.scale * shapes[p.shape].feret for p in small.placements]
+    expected = sorted(s * report.print["scale_mm_per_unit"] for s in sizes)
+    expected = [s for s in expected if s < 0.4]
+    assert too_small["count"] == len(expected) > 0
+    assert too_small["sizes_mm"] == pytest.approx(expected)
+    assert report.print["neck_diameter_mm"]["min"] >= 0.4  # kept, and still bonded
+    assert report.n_bodies == 1
 
 
 def test_touching_parts_without_bond_are_not_printable(touching_pair, tmp_path) -> None:
     aggregate, shapes = touching_pair
-    report = export_aggregate(aggregate, shapes, tmp_path / "loose.stl", bond=0.0)
+    report = export_aggregate(aggregate, shapes, tmp_path, bond=0.0)
     assert not report.printable
     assert report.n_bodies == 2 and report.n_bonds == 0
     assert any("2 separate bodies" in reason and "bond = 0" in reason for reason in report.reasons)
     assert report.watertight  # each body is closed; they just do not hold together
-    assert len(_reload(tmp_path / "loose.stl").split(only_watertight=False)) == 2
+    assert len(_reload(tmp_path / "aggregate_print.stl").split(only_watertight=False)) == 2
 
 
-def test_a_bond_turns_the_contact_into_a_neck(touching_pair, tmp_path) -> None:
+def test_a_bond_turns_the_contact_into_a_neck_of_the_minimum_feature(touching_pair, tmp_path):
     aggregate, shapes = touching_pair
-    report = export_aggregate(aggregate, shapes, tmp_path / "bonded.stl", bond=0.05)
-    assert report.printable, report.reasons
-    assert report.n_bodies == 1 and report.n_bonds == 1 and report.genus == 0
-    two = 2 * shapes[SPHERE].volume
-    # A neck of diameter 0.05 bridging a gap below 1e-4: a few 1e-5 of volume at most.
-    assert two < report.volume < two + np.pi * 0.025**2 * 0.05 * 4
+    target = PrintTarget(size_mm=20.0, min_feature_mm=0.5)
+    report = export_aggregate(aggregate, shapes, tmp_path, bond=0.01, target=target)
+    assert_print_ready(report, tmp_path, target)
+    assert report.n_bonds == 1 and report.genus == 0
+    # bond × size = 0.01 is far below 0.5 mm at 10 mm per unit: the neck is the minimum
+    # feature (a few % more: room for the necks widening the box), about a ball's volume.
+    neck = report.print["neck_diameter_mm"]
+    assert 0.5 <= neck["min"] <= 0.5 * 1.05
+    ball = np.pi / 6 * (neck["min"] / report.print["scale_mm_per_unit"]) ** 3
+    assert 0.1 * ball < report.bond_volume < ball
 
 
 def test_overlap_volume_of_interpenetrating_spheres_is_the_lens(tmp_path) -> None:
@@ -106,7 +162,7 @@ def test_overlap_volume_of_interpenetrating_spheres_is_the_lens(tmp_path) -> Non
     r, d = 0.5, 0.8
     lens = np.pi * (4 * r + d) * (2 * r - d) ** 2 / 12
     assert overlap_volume(meshes) == pytest.approx(lens, rel=0.02)
-    report = export_aggregate(aggregate, {sphere.spec: sphere}, tmp_path / "lens.stl", bond=0.0)
+    report = export_aggregate(aggregate, {sphere.spec: sphere}, tmp_path, bond=0.0)
     assert report.overlap_volume == pytest.approx(lens, rel=0.02)
     assert report.printable and report.n_bodies == 1
     assert overlap_volume([]) == 0.0
@@ -115,33 +171,32 @@ def test_overlap_volume_of_interpenetrating_spheres_is_the_lens(tmp_path) -> Non
 def test_plain_meshes_export_and_name_a_bad_mesh(touching_pair, tmp_path) -> None:
     aggregate, shapes = touching_pair
     meshes = placed_meshes(aggregate, shapes)
-    report = export_printable(meshes, tmp_path / "pair.stl")  # contact found geometrically
+    report = export_printable(meshes, tmp_path)  # contact found geometrically
     assert report.printable and report.n_bonds == 1
     broken = meshes[1].copy()
     broken.vertices[3] = np.nan
     with pytest.raises(ShapeError, match="mesh 1: NaN"):
-        export_printable([meshes[0], broken], tmp_path / "bad.stl")
+        export_printable([meshes[0], broken], tmp_path / "bad")
     opened = trimesh.Trimesh(meshes[1].vertices, meshes[1].faces[:-2], process=False)
     with pytest.raises(ShapeError, match="mesh 1: manifold3d cannot use"):
-        export_printable([meshes[0], opened], tmp_path / "bad.stl")
-    assert not (tmp_path / "bad.stl").exists()
+        export_printable([meshes[0], opened], tmp_path / "bad")
+    assert not (tmp_path / "bad").exists()
 
 
-def test_decimation_reduces_every_particle(coated, tmp_path) -> None:
+def test_detail_follows_the_print_scale(coated, tmp_path) -> None:
     aggregate, shapes = coated
     small = Aggregate(aggregate.core, aggregate.particles[:12])
-    full = export_aggregate(small, shapes, tmp_path / "full.stl")
-    reduced = export_aggregate(small, shapes, tmp_path / "reduced.stl", decimate=300)
-    assert reduced.printable, reduced.reasons
-    assert reduced.n_triangles < 0.5 * full.n_triangles
-    assert reduced.volume == pytest.approx(full.volume, rel=0.05)
+    fine = export_aggregate(small, shapes, tmp_path / "fine", target=PrintTarget(size_mm=200))
+    coarse = export_aggregate(small, shapes, tmp_path / "coarse", target=PrintTarget(size_mm=8))
+    assert coarse.n_triangles < 0.8 * fine.n_triangles
+    assert coarse.solid_volume == pytest.approx(fine.solid_volume, rel=0.05)
 
 
 def test_backend_export_writes_the_solid_and_reports(coated, tmp_path, backend) -> None:
     aggregate, shapes = coated
     small = Aggregate(aggregate.core, aggregate.particles[:20])
     bodies = {spec: backend.prepare(shape) for spec, shape in shapes.items()}
-    facts = backend.export(small, bodies, tmp_path)
+    facts = backend.export(small, bodies, tmp_path, PrintTarget())
     assert set(facts) == {"printable"}
     assert facts["printable"]["printable"] is True
     assert facts["printable"]["n_particles"] == 21
@@ -149,11 +204,18 @@ def test_backend_export_writes_the_solid_and_reports(coated, tmp_path, backend) 
     assert _reload(tmp_path / "aggregate.stl").is_watertight
 
 
-def test_decimation_without_its_package_is_a_config_error(coated, tmp_path, monkeypatch) -> None:
-    monkeypatch.setitem(sys.modules, "fast_simplification", None)
-    aggregate, shapes = coated
-    with pytest.raises(ConfigError, match=r"\[exact\] decimate needs"):
-        export_aggregate(aggregate, shapes, tmp_path / "x.stl", decimate=100)
+def test_self_intersection_test_finds_crossing_boxes() -> None:
+    box = trimesh.creation.box()
+    assert len(self_intersections(box.vertices, box.faces, 1e-9)) == 0
+    moved = box.copy()
+    moved.apply_translation([0.5, 0.5, 0.5])
+    both = trimesh.util.concatenate([box, moved])
+    crossing = self_intersections(both.vertices, both.faces, 1e-9)
+    assert len(crossing) > 0 and (crossing < 12).any() and (crossing >= 12).any()
+    apart = box.copy()
+    apart.apply_translation([1.5, 0.0, 0.0])
+    two = trimesh.util.concatenate([box, apart])
+    assert len(self_intersections(two.vertices, two.faces, 1e-9)) == 0
 
 
 def test_surface_checks_find_holes_and_pinches() -> None:
