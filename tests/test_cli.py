@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+import trimesh
 
 from scarlet.cli import main
 
@@ -167,14 +168,22 @@ def test_export_makes_a_printable_stl_of_a_sphere_built_aggregate(tmp_path):
     config.write_text(SMALL.format(values=[3.0, 4.0] * 3))
     out = tmp_path / "out"
     assert scarlet("build", str(config), "--out", str(out), "--no-progress").returncode == 0
-    run = scarlet("export", str(out), "--bond", "0.02")
+    run = scarlet(
+        "export", str(out), "--bond", "0.02", "--print-size", "30", "--min-feature", "0.1"
+    )
     assert run.returncode == 0, run.stderr
     report = json.loads((out / "export-exact" / "export.json").read_text())["printable"]
-    assert report["watertight"] is True
+    assert report["watertight"] is True and report["self_intersections"] == 0
     assert report["n_bodies"] == 1 and report["printable"] is True
+    facts = report["print"]
+    assert facts["size_mm"] == 30 and facts["min_feature_mm"] == 0.1
+    assert facts["neck_diameter_mm"]["min"] >= 0.1
+    assert report["volume"] == report["solid_volume"] + report["bond_volume"]
+    printed = trimesh.load(out / "export-exact" / "aggregate_print.stl")
+    assert max(printed.extents) == pytest.approx(30.0, rel=1e-5)
+    assert printed.volume == pytest.approx(facts["volume_mm3"], rel=1e-4)
     # The sphere backend's meshes overlap where only their inscribed spheres touch.
     assert report["overlap_volume"] > 0
-    import trimesh
 
     mesh = trimesh.load(out / "export-exact" / "aggregate.stl")
     assert mesh.is_watertight

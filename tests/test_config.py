@@ -7,6 +7,7 @@ import pytest
 
 from scarlet.config import apply_overrides, load_config
 from scarlet.errors import BackendError, ConfigError
+from scarlet.print_target import PrintTarget
 from scarlet.sizes import plan_arrivals, read_size_table
 
 DATA = Path(__file__).resolve().parents[1] / "examples" / "data"
@@ -166,3 +167,20 @@ def test_size_outside_every_class_is_an_error(tmp_path):
     config = load_config(write(tmp_path, text))
     with pytest.raises(ConfigError, match="no coating shape covers size 4"):
         plan_arrivals(config.sizes, config.coating, np.random.default_rng(0))
+
+
+def test_print_table_defaults_and_checks(tmp_path):
+    config = load_config(write(tmp_path, BASE))
+    assert config.print == PrintTarget(50.0, 0.4, True, 1240.0)
+    assert config.to_dict()["print"]["size_mm"] == 50.0
+    resin = load_config(write(tmp_path, BASE + "\n[print]\nsize_mm = 80\nmin_feature_mm = 0.1\n"))
+    assert resin.print.size_mm == 80.0 and resin.print.min_feature_mm == 0.1
+    for bad, field in [
+        ("size_mm = -1", "size_mm"),
+        ("min_feature_mm = 0", "min_feature_mm"),
+        ("min_feature_mm = 60", "min_feature_mm"),
+        ("enabled = 1", "enabled"),
+        ("nozzle = 0.4", "unknown field"),
+    ]:
+        with pytest.raises(ConfigError, match=rf"\[print\].*{field}"):
+            load_config(write(tmp_path, BASE + f"\n[print]\n{bad}\n"))

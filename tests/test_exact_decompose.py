@@ -154,7 +154,6 @@ def test_menger_envelope_gives_the_analytic_porosity(level) -> None:
         ({"seed": -1}, "seed"),
         ({"bond": -0.1}, "bond"),
         ({"bond": 1.0}, "bond"),
-        ({"decimate": 2}, "decimate"),
         ({"decomposition": "vhacd"}, "decomposition"),
         ({"threshold": "fine"}, "threshold"),
         ({"parts": 3}, "parts"),
@@ -172,5 +171,4 @@ def test_defaults_are_complete() -> None:
         "max_parts": -1,
         "seed": 0,
         "bond": 0.01,
-        "decimate": 0,
     }

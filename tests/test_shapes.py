@@ -28,7 +28,6 @@ STL_NAMES = [
     "Menger3.stl",
     "ellipse.stl",
     "particle.stl",
-    "pyramid.stl",
     "sphere.stl",
     *[f"particle_pairs/ParticleParticle{k}.stl" for k in range(1, 17)],
 ]
@@ -53,7 +52,7 @@ def assert_closed_and_centred(shape) -> None:
 
 def test_the_data_folder_holds_the_expected_files(shared_data: Path) -> None:
     found = {p.relative_to(shared_data / "stl").as_posix() for p in shared_data.rglob("*.stl")}
-    assert found == {*STL_NAMES, "snowflake.stl"}
+    assert found == {*STL_NAMES, "snowflake.stl", "pyramid.stl"}
 
 
 @pytest.mark.parametrize("name", STL_NAMES)
@@ -120,10 +119,16 @@ def test_scanned_particle_is_one_non_convex_body(shared_data: Path) -> None:
     assert report["axes"][0] <= report["feret"] + 1e-9
 
 
-def test_block_shapes_are_accepted_as_several_disjoint_bodies(shared_data: Path) -> None:
+def test_nearly_touching_bodies_are_fused_and_farther_ones_refused(shared_data: Path) -> None:
     stl = shared_data / "stl"
-    assert load_shape(ShapeSpec.of("L_shaped.stl"), stl).n_bodies == 8
-    assert load_shape(ShapeSpec.of("pyramid.stl"), stl).n_bodies == 55
+    # L_shaped.stl: 8 bodies at most 0.008 apart at a maximum length of 12 (< 1e-3).
+    shape = load_shape(ShapeSpec.of("L_shaped.stl"), stl)
+    assert shape.n_bodies == 1 and shape.mesh.is_watertight and shape.mesh.volume > 0
+    assert any("fused 8 bodies" in note for note in shape_report(shape)["repairs"])
+    assert shape.feret == pytest.approx(12.0, rel=1e-3)
+    # pyramid.stl: 55 blocks, one of them 0.014 away (0.0011 of its maximum length).
+    with pytest.raises(ShapeError, match=r"pyramid\.stl: the mesh is 55 separate bodies"):
+        load_shape(ShapeSpec.of("pyramid.stl"), stl)
 
 
 def test_open_snowflake_is_refused_with_the_open_edge_count(shared_data: Path) -> None:
