@@ -424,13 +424,17 @@ def test_pieces_of_one_surface_in_several_objects_are_joined(tmp_path: Path, bal
         assert shape.volume == pytest.approx(ball.volume, rel=1e-6)
 
 
-def test_disjoint_bodies_are_kept_and_overlapping_ones_refused(tmp_path: Path) -> None:
+def test_far_apart_bodies_and_overlapping_ones_are_refused(tmp_path: Path) -> None:
     left, right = trimesh.creation.box(), trimesh.creation.box()
     right.apply_translation([3.0, 0.0, 0.0])
     trimesh.Scene([left, right]).export(tmp_path / "apart.glb")
-    shape = load_shape(ShapeSpec.of("apart.glb"), tmp_path)
-    assert shape.n_bodies == 2
-    assert shape.volume == pytest.approx(2.0)
+    with pytest.raises(ShapeError, match=r"apart\.glb: the mesh is 2 separate bodies.*gap of 2"):
+        load_shape(ShapeSpec.of("apart.glb"), tmp_path)
+    near = trimesh.creation.box()
+    near.apply_translation([1.001, 0.0, 0.0])  # 0.001 apart at a maximum length of 3
+    trimesh.Scene([left, near]).export(tmp_path / "near.glb")
+    fused = load_shape(ShapeSpec.of("near.glb"), tmp_path)
+    assert fused.n_bodies == 1 and fused.volume == pytest.approx(2.0, rel=1e-3)
     overlapping = trimesh.creation.box()
     overlapping.apply_translation([0.5, 0.0, 0.0])
     trimesh.Scene([left, overlapping]).export(tmp_path / "overlap.glb")
