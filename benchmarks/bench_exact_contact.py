@@ -115,7 +115,7 @@ def union(aggregate: Aggregate, shapes: dict, count: int) -> None:
     part = Aggregate(aggregate.core, aggregate.particles[:count])
     with tempfile.TemporaryDirectory() as out:
         began = time.perf_counter()
-        report = export_aggregate(part, shapes, Path(out) / "aggregate.stl")
+        report = export_aggregate(part, shapes, Path(out))
         elapsed = time.perf_counter() - began
     print(
         f"  {count} particles: {elapsed:6.2f} s, {report.n_triangles} triangles, "

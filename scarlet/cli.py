@@ -247,10 +247,14 @@ def _configure_export(p: argparse.ArgumentParser) -> None:
         help="printer's smallest feature in mm ([print] min_feature_mm: 0.4 FDM, 0.1 resin)",
     )  # fmt: skip
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="backend option")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def _run_export(args: argparse.Namespace) -> int:
+    from scarlet import progress
     from scarlet.evaluate import export_folder
+
+    progress.enable(not args.no_progress)
 
     options = _key_values(args.set, "--set")
     if args.bond is not None:
