@@ -94,6 +94,8 @@ def export_folder(
     target = PrintTarget(**{**saved_print, **(print_settings or {})})
     cls = get_backend(backend)
     saved_options = config.get(backend, {}) if isinstance(config.get(backend), dict) else {}
+    # A folder saved by an older version may hold options since retired: ignore those.
+    saved_options = {k: v for k, v in saved_options.items() if k in cls.defaults}
     instance = cls({**saved_options, **options})
     bodies = {spec: instance.prepare(shape) for spec, shape in shapes.items()}
     out = Path(out_dir)
