@@ -22,9 +22,10 @@ from scarlet.errors import ScarletError
 
 #: Triangles per piece united in one go.
 PIECE_TRIANGLES = 200_000
-#: Peak bytes per triangle of the result, measured for manifold3d unions of placed
-#: particles (pieces, their merge and the mesh copied out for writing).
-BYTES_PER_TRIANGLE = 900
+#: Peak bytes per triangle of the result for the whole export (pieces, their merge, the
+#: necks, the mesh copied out, the checks), measured: 3.5 GB peak resident for the
+#: 1.19 million triangles of 27Sk21 loose (750 particles) at 50 mm.
+BYTES_PER_TRIANGLE = 3000
 
 
 def morton_order(points: np.ndarray) -> np.ndarray:
