@@ -27,6 +27,7 @@ from scarlet.options import OptionTable, options_from_defaults
 
 if TYPE_CHECKING:
     from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+    from scarlet.print_target import PrintTarget
     from scarlet.shapes import Shape
 
 
@@ -323,12 +324,18 @@ class Backend(ABC):
         return {}
 
     def export(
-        self, aggregate: Aggregate, bodies: Mapping[ShapeSpec, Body], out_dir: Path
+        self,
+        aggregate: Aggregate,
+        bodies: Mapping[ShapeSpec, Body],
+        out_dir: Path,
+        target: PrintTarget | None = None,
     ) -> dict[str, Any]:
         """Write this backend's files for a finished aggregate into ``out_dir``.
 
+        ``target`` is the ``[print]`` table (``None``: its defaults); a backend that
+        writes a print file (``aggregate_print.stl``) follows it, others may ignore it.
         The default writes ``aggregate.stl``: every placed mesh, transformed, in one file
-        (as the paper did), streamed at full resolution. Returns facts to merge into
+        (as the paper did), streamed, and no print file. Returns facts to merge into
         ``metrics.json``.
         """
         from scarlet.meshes import write_placed_meshes

@@ -227,7 +227,16 @@ def _configure_export(p: argparse.ArgumentParser) -> None:
         "--out", type=Path, help="folder for the exported files (default: FOLDER/export-BACKEND)"
     )
     add_backend_flags(p, "export")
+    p.add_argument(
+        "--print-size", type=float, metavar="MM",
+        help="longest side of the print in mm ([print] size_mm, default 50)",
+    )  # fmt: skip
+    p.add_argument(
+        "--min-feature", type=float, metavar="MM",
+        help="printer's smallest feature in mm ([print] min_feature_mm: 0.4 FDM, 0.1 resin)",
+    )  # fmt: skip
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="backend option")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def _run_export(args: argparse.Namespace) -> int:
@@ -240,8 +249,15 @@ def _run_export(args: argparse.Namespace) -> int:
             raise ScarletError(f"{dotted} is an option of the {backend} backend, not of "
                                f"--backend {args.backend}")  # fmt: skip
         options[option] = value
+    settings = {"size_mm": args.print_size, "min_feature_mm": args.min_feature}
     out = args.out or args.folder / f"export-{args.backend}"
-    report = export_folder(args.folder, args.backend, options, out)
+    report = export_folder(
+        args.folder,
+        args.backend,
+        options,
+        out,
+        {key: value for key, value in settings.items() if value is not None},
+    )
     from scarlet.folder_state import read_metrics
     from scarlet.report_text import unit_of, with_units
 

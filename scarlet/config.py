@@ -18,6 +18,7 @@ from scarlet.aggregate import ShapeSpec
 from scarlet.config_documents import SHAPE_TABLE_KEYS, apply_overrides
 from scarlet.errors import ConfigError, ShapeError
 from scarlet.options import REQUIRED, Option, OptionTable
+from scarlet.print_target import FDM_MIN_FEATURE_MM, RESIN_MIN_FEATURE_MM, PrintTarget
 
 SIZE_KINDS = ("max_length", "equivalent_diameter")
 ORDERS = ("random", "sequential")
@@ -143,6 +144,7 @@ class BuildConfig:
     base_dir: Path = Path(".")
     #: The preset the defaults came from (:mod:`scarlet.preset`), or None.
     preset: str | None = None
+    print: PrintTarget = field(default_factory=PrintTarget)
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], base_dir: str | Path = ".") -> BuildConfig:
@@ -202,9 +204,12 @@ class BuildConfig:
         placement = _placement_config(_section(doc, "placement"))
         material = _material_config(_section(doc, "material"))
         output = _output_config(_section(doc, "output"))
+        print_target = _print_config(_section(doc, "print"))
 
         backend_cls = get_backend(placement.backend)
-        known_tables = {"core", "coating", "sizes", "placement", "material", "output", "preset"}
+        known_tables = {
+            "core", "coating", "sizes", "placement", "material", "output", "print", "preset"
+        }  # fmt: skip
         options: dict[str, dict[str, Any]] = {}
         for name in doc:
             if name in known_tables:
@@ -223,7 +228,7 @@ class BuildConfig:
                 f"or a backend name ({', '.join(installed)})"
             )
         config = cls(core, tuple(coating), sizes, placement, material, output, options, base,
-                     preset)  # fmt: skip
+                     preset, print_target)  # fmt: skip
         config.shape_options()  # one shape, one set of per-shape options
         return config
 
@@ -253,6 +258,7 @@ class BuildConfig:
             "placement": {k: v for k, v in asdict(self.placement).items() if v is not None},
             "material": asdict(self.material),
             "output": asdict(self.output),
+            "print": asdict(self.print),
         }
         doc["sizes"]["values"] = list(self.sizes.values)
         if self.placement.direction is not None:
@@ -413,8 +419,25 @@ OUTPUT = OptionTable(
     ),
     "What to write besides the standard files.",
 )  # fmt: skip
+PRINT = OptionTable(
+    "[print]",
+    (
+        _declared(PrintTarget, "size_mm", float, "longest side of the print's bounding box "
+                  "(as a slicer shows it)", unit="mm", low=0.0, low_open=True,
+                  rule="must be positive (the print's longest side in millimetres)"),
+        _declared(PrintTarget, "min_feature_mm", float, "the printer's smallest printable "
+                  f"feature: {FDM_MIN_FEATURE_MM} for a 0.4 mm FDM nozzle, about "
+                  f"{RESIN_MIN_FEATURE_MM} for a resin printer", unit="mm", low=0.0,
+                  low_open=True, rule="must be positive (the printer's smallest feature in mm)"),
+        _declared(PrintTarget, "enabled", bool, "write aggregate_print.stl (and .3mf) in mm"),
+        _declared(PrintTarget, "density", float, "print material density, for the printed "
+                  "mass (PLA 1240; resins about 1100-1200)", unit="kg/m³", low=0.0,
+                  low_open=True, rule="must be positive (the print material's density)"),
+    ),
+    "The physical print of an aggregate (backends that write a print file follow it).",
+)  # fmt: skip
 #: Every config table, in documentation order.
-TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT)
+TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT, PRINT)
 
 
 def _declared_fields(declared: OptionTable, table: Mapping[str, Any]) -> dict[str, Any]:
@@ -452,6 +475,10 @@ def _material_config(table: dict[str, Any]) -> MaterialConfig:
 
 def _output_config(table: dict[str, Any]) -> OutputConfig:
     return OutputConfig(**OUTPUT.resolve(table))
+
+
+def _print_config(table: dict[str, Any]) -> PrintTarget:
+    return PrintTarget(**PRINT.resolve(table))
 
 
 def read_document(path: str | Path) -> dict[str, Any]:

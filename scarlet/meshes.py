@@ -55,7 +55,7 @@ def decimated(
     """Reduce a closed mesh to about ``target`` triangles (quadric edge collapse).
 
     ``setting`` names what asked for the decimation, for the error message (e.g.
-    ``"[exact] decimate"``).
+    ``"[spheres] stl_max_mb"``).
 
     Returns the new vertices and faces, and a note when the mesh was kept as it was
     because decimation would have opened it (``None`` otherwise). A mesh already at or

@@ -128,7 +128,7 @@ def export_step(result: BuildResult, out: Path) -> dict[str, Any]:
     pictures are written, so an interruption here never loses the placement.
     """
     with _progress.task(f"exporting ({result.backend.name} backend)", total=1, unit="step") as bar:
-        exported = result.backend.export(result.aggregate, result.bodies, out)
+        exported = result.backend.export(result.aggregate, result.bodies, out, result.config.print)
         bar.advance()
     return exported
 

@@ -14,21 +14,16 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
-from scarlet import memory
 from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.backend import Backend, CliFlag
 from scarlet.cache import ArrayCache
 from scarlet.options import Option, OptionTable
+from scarlet.print_target import PrintTarget
 from scarlet.shapes import Shape
 from scarlet_exact.body import ExactBody
 from scarlet_exact.decompose import convex_parts
 from scarlet_exact.printable import export_aggregate
 from scarlet_exact.scene import ExactScene
-
-#: Peak memory of the printable union per input triangle (measured on 27Sk21 loose: 100
-#: particles of 5,120 triangles grew the process by 0.50 GB, 1,000 B per triangle; 750
-#: particles peaked at 2.7 GB; 5,210 were killed at 24.4 GB).
-UNION_BYTES_PER_TRIANGLE = 1000
 
 __all__ = ["ExactBackend", "ExactBody", "ExactScene"]
 
@@ -40,7 +35,9 @@ class ExactBackend(Backend):
     backends`` lists them). ``decomposition = "none"`` uses the triangle mesh itself as
     an FCL BVH: exactly the mesh, slower; for validation. A smaller CoACD ``threshold``
     gives more parts that fit the mesh more closely; the same ``seed`` gives the same
-    parts.
+    parts. The neck at a contact (``bond``) is never thinner than the print target's
+    minimum feature (``[print] min_feature_mm``), and the mesh detail of the exported
+    solid follows the print target: see :mod:`scarlet_exact.printable`.
     """
 
     name: ClassVar[str] = "exact"
@@ -56,13 +53,10 @@ class ExactBackend(Backend):
                    also=(-1,), rule="must be -1 (no cap) or at least 1"),
             Option("seed", int, 0, "CoACD's random seed (same seed, same parts)", low=0,
                    rule="must be a non-negative integer"),
-            Option("bond", float, 0.01, "diameter of the neck printed at every contact (0: "
-                   "touching parts stay unjoined)", unit="fraction of the smaller particle's "
-                   "length", low=0.0, high=1.0, high_open=True,
-                   rule="must be in [0, 1) (0: no bonding necks)"),
-            Option("decimate", int, 0, "target triangles per particle mesh for the printable "
-                   "STL (0: keep all)", low=4, also=(0,),
-                   rule="must be 0 (off) or a target of at least 4 triangles per particle"),
+            Option("bond", float, 0.01, "diameter of the neck printed at every contact, never "
+                   "below [print] min_feature_mm (0: touching parts stay unjoined)",
+                   unit="fraction of the smaller particle's length", low=0.0, high=1.0,
+                   high_open=True, rule="must be in [0, 1) (0: no bonding necks)"),
         ),
         "The exact-geometry backend (convex parts, FCL contact, printable union).",
         noun="option",
@@ -70,8 +64,8 @@ class ExactBackend(Backend):
 
     @classmethod
     def cli_flags(cls) -> tuple[CliFlag, ...]:
-        """``--bond`` (build and export) and ``--decimate`` (export)."""
-        return (CliFlag("--bond", "bond"), CliFlag("--decimate", "decimate", ("export",)))
+        """``--bond`` (build and export)."""
+        return (CliFlag("--bond", "bond"),)
 
     def prepare(self, shape: Shape) -> ExactBody:
         """Decompose ``shape`` into convex parts (cached), or keep its mesh."""
@@ -109,28 +103,20 @@ class ExactBackend(Backend):
         }
 
     def export(
-        self, aggregate: Aggregate, bodies: Mapping[ShapeSpec, ExactBody], out_dir: Path
+        self,
+        aggregate: Aggregate,
+        bodies: Mapping[ShapeSpec, ExactBody],
+        out_dir: Path,
+        target: PrintTarget | None = None,
     ) -> dict[str, Any]:
-        """Write ``aggregate.stl`` as one printable solid; return the print report.
-
-        Refused up front (:func:`scarlet.memory.require`) when the union's estimated
-        peak memory exceeds what the machine has available.
-        """
-        per_shape = {spec: len(body.shape.mesh.faces) for spec, body in bodies.items()}
-        if self.options["decimate"]:
-            per_shape = {s: min(n, self.options["decimate"]) for s, n in per_shape.items()}
-        triangles = sum(per_shape[p.shape] for p in aggregate.placements)
-        memory.require(
-            f"the printable union of {len(aggregate)} particles ({triangles:,} triangles)",
-            UNION_BYTES_PER_TRIANGLE * triangles,
-            "set [exact] decimate to fewer triangles per particle, or [output] stl = false "
-            "if only the numbers are needed",
-        )
+        """Write ``aggregate.stl`` (model units) and, unless ``target.enabled`` is false,
+        ``aggregate_print.stl``/``.3mf`` (millimetres) from one printable solid; return
+        the print report."""
         report = export_aggregate(
             aggregate,
             {spec: body.shape for spec, body in bodies.items()},
-            Path(out_dir) / "aggregate.stl",
+            Path(out_dir),
             bond=self.options["bond"],
-            decimate=self.options["decimate"],
+            target=target,
         )
         return {"printable": report.to_dict()}

@@ -39,6 +39,7 @@ from scarlet_spheres.packing import fibonacci_sphere, sphere_packing
 
 if TYPE_CHECKING:
     from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+    from scarlet.print_target import PrintTarget
     from scarlet.shapes import Shape
 
 
@@ -323,13 +324,19 @@ class SphereBackend(Backend):
         return facts
 
     def export(
-        self, aggregate: Aggregate, bodies: Mapping[ShapeSpec, SphereBody], out_dir: Path
+        self,
+        aggregate: Aggregate,
+        bodies: Mapping[ShapeSpec, SphereBody],
+        out_dir: Path,
+        target: PrintTarget | None = None,
     ) -> dict[str, Any]:
         """Write ``aggregate.stl`` (the placed meshes) and ``spheres.csv``.
 
         ``aggregate.stl`` holds every placed mesh, each shape decimated once so that the
         file stays within ``stl_max_mb`` megabytes (full resolution where it fits, or
-        always with ``stl_full_resolution = true``).
+        always with ``stl_full_resolution = true``). No print file: the placed meshes
+        only touch where their spheres did (``scarlet export DIR --backend exact`` makes
+        one); ``target`` is not used.
 
         ``spheres.csv`` has the columns ``x,y,z,r,particle``: one row per sphere in
         world coordinates, ``particle`` = 0 for the core and i for the i-th coating

@@ -30,6 +30,6 @@ def test_exact_export_too_big_for_memory_is_refused_before_anything_is_written(
     core = Placement(SPHERE, 1.0, np.eye(3), np.zeros(3))
     aggregate = Aggregate(core, [Placement(SPHERE, 1.0, np.eye(3), [1.0, 0.0, 0.0])])
     monkeypatch.setattr(scarlet.memory, "available_bytes", lambda: 1_000_000)
-    with pytest.raises(ScarletError, match=r"printable union of 2 particles.*stl = false"):
+    with pytest.raises(ScarletError, match=r"the union of [\d,]+ triangles.*stl = false"):
         backend.export(aggregate, {SPHERE: body}, tmp_path)
     assert list(tmp_path.iterdir()) == []

@@ -96,4 +96,4 @@ def test_backends_command_prints_what_each_option_means(capsys):
     out = capsys.readouterr().out
     assert "n_spheres = 300  (int; in [1, 1000000]) N_sp, spheres packed per shape" in out
     assert 'decomposition = "coacd"  (str; one of "coacd", "none")' in out
-    assert "flags: --bond (build/export), --decimate (export)" in out
+    assert "flags: --bond (build/export)" in out
