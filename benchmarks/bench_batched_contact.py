@@ -36,12 +36,12 @@ import numpy as np
 
 import scarlet_spheres.batched as batched
 from scarlet import atomic
-from scarlet.aggregate import Placement, ShapeSpec
-from scarlet.backend import Scene
-from scarlet.build import Grower, SelectionBound
-from scarlet.config import load_config
-from scarlet.sampling import cap_directions, rotations, uniform_direction
-from scarlet.shapes import load_shape
+from scarlet.backend.interface import Scene
+from scarlet.config.build_config import load_config
+from scarlet.growth.driver import Grower, SelectionBound
+from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
+from scarlet.placements import Placement, ShapeSpec
+from scarlet.shapes.shape import load_shape
 from scarlet_spheres.backend import SphereBackend, SphereBody, SphereScene
 from scarlet_spheres.compiled import AVAILABLE
 from scarlet_spheres.contact import impact_times

@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 from figures import Figures
 
-import scarlet.build
-from scarlet.build import Grower
-from scarlet.config import load_config
+import scarlet.growth.driver
+from scarlet.config.build_config import load_config
+from scarlet.growth.driver import Grower
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -51,7 +51,7 @@ def timed_growth(
     checkpoint (contact search, selection and the incremental metrics); the contact
     figure is the time spent in the backend's ``first_contacts`` alone, per candidate.
     """
-    from scarlet.config import BuildConfig
+    from scarlet.config.build_config import BuildConfig
 
     grower = Grower(BuildConfig.from_dict(doc))
     scene_query = grower.scene.first_contacts
@@ -123,12 +123,12 @@ def main() -> None:
     figures["27Sk21_loose"] = {"seconds": seconds, "n_particles": n, "porosity": porosity}
 
     bounded, n, porosity = end_to_end(EXAMPLES / "EJ15_tight.toml", overrides)
-    search_all = scarlet.build.entry_travel
-    scarlet.build.entry_travel = lambda *args: -math.inf  # every candidate refined
+    search_all = scarlet.growth.driver.entry_travel
+    scarlet.growth.driver.entry_travel = lambda *args: -math.inf  # every candidate refined
     try:
         unbounded, _, porosity_unbounded = end_to_end(EXAMPLES / "EJ15_tight.toml", overrides)
     finally:
-        scarlet.build.entry_travel = search_all
+        scarlet.growth.driver.entry_travel = search_all
     assert porosity_unbounded == porosity, "the candidate bound changed the aggregate"
     print(
         f"EJ15 tight ({backend}): {n} particles in {bounded:.1f} s with the candidate bound, "

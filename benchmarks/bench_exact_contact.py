@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 from figures import Figures
 
-from scarlet.aggregate import Aggregate, ShapeSpec
-from scarlet.shapes import load_shape
-from scarlet.shooting import RayGrowth
+from scarlet.growth.shooting import RayGrowth
+from scarlet.placements import Aggregate, ShapeSpec
+from scarlet.shapes.shape import load_shape
 from scarlet_exact.backend import ExactBackend
 from scarlet_exact.printable import export_aggregate
 

@@ -48,7 +48,7 @@ def size_list(n: int) -> list[float]:
 
 def build_document(setup: str, backend: str, n: int, export: bool) -> dict[str, Any]:
     """The build config of one benchmark point."""
-    from scarlet.config import apply_overrides, read_document
+    from scarlet.config.build_config import apply_overrides, read_document
 
     doc = read_document(EXAMPLES / f"27Sk21_{setup}.toml")
     doc["sizes"] = {"values": size_list(n), "kind": "equivalent_diameter", "order": "random"}
@@ -70,8 +70,8 @@ def peak_rss_mb() -> float:
 
 def child(doc_path: Path, out_dir: Path) -> None:
     """One build: placement, then the export; print the figures as JSON."""
-    from scarlet.build import Grower
-    from scarlet.config import BuildConfig
+    from scarlet.config.build_config import BuildConfig
+    from scarlet.growth.driver import Grower
 
     doc = json.loads(doc_path.read_text())
     config = BuildConfig.from_dict(doc, EXAMPLES)
@@ -129,8 +129,8 @@ def run_point(
 
 def warm_up(setups: list[str], backends: list[str]) -> None:
     """Preprocess every shape once (fills the cache), so no build times it."""
-    from scarlet.build import Grower
-    from scarlet.config import BuildConfig
+    from scarlet.config.build_config import BuildConfig
+    from scarlet.growth.driver import Grower
 
     for setup in setups:
         for backend in backends:

@@ -23,9 +23,9 @@ import time
 import numpy as np
 from figures import Figures
 
-from scarlet.aggregate import ShapeSpec
-from scarlet.shapes import load_shape
-from scarlet.shooting import RayGrowth
+from scarlet.growth.shooting import RayGrowth
+from scarlet.placements import ShapeSpec
+from scarlet.shapes.shape import load_shape
 from scarlet_spheres.backend import SphereBackend, SphereScene, moving_spheres
 from scarlet_spheres.contact import analytic_contact, stepping_contact
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from figures import Figures
 
-from scarlet.sweep import run_sweep
+from scarlet.sweep.driver import run_sweep
 
 BUILD = """
 [core]

@@ -20,11 +20,11 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
-from scarlet.build import BuildResult, grow
-from scarlet.config import BuildConfig, load_config
+from scarlet.config.build_config import BuildConfig, load_config
 from scarlet.errors import ConfigError, ScarletError, ShapeError
-from scarlet.output import build_to_folder, write_outputs
+from scarlet.growth.driver import BuildResult, grow
+from scarlet.output.writing import build_to_folder, write_outputs
+from scarlet.placements import Aggregate, Placement, ShapeSpec
 
 __all__ = [
     "Aggregate",

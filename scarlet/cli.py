@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from scarlet.backend_flags import add_backend_flags, backend_flag_values
+from scarlet.backend.cli_flags import add_backend_flags, backend_flag_values
 from scarlet.errors import ScarletError
 
 #: Registered subcommands: name -> (configure parser, run). Other modules add theirs.
@@ -82,8 +82,8 @@ def _build_overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _run_build(args: argparse.Namespace) -> int:
-    from scarlet.config import load_config
-    from scarlet.output import build_to_folder
+    from scarlet.config.build_config import load_config
+    from scarlet.output.writing import build_to_folder
 
     if args.demo == bool(args.config):
         raise ScarletError("give a config file, or --demo for the built-in demo (not both)")
@@ -144,9 +144,9 @@ def _configure_inspect(p: argparse.ArgumentParser) -> None:
 
 
 def _run_inspect(args: argparse.Namespace) -> int:
-    from scarlet.aggregate import ShapeSpec
-    from scarlet.registry import available_backends, get_backend
-    from scarlet.shapes import load_shape, shape_report
+    from scarlet.backend.registry import available_backends, get_backend
+    from scarlet.placements import ShapeSpec
+    from scarlet.shapes.shape import load_shape, shape_report
 
     params = _key_values(args.param, "--param")
     if args.repair:
@@ -194,7 +194,7 @@ def _configure_evaluate(p: argparse.ArgumentParser) -> None:
 
 def _run_evaluate(args: argparse.Namespace) -> int:
     from scarlet.evaluate import evaluate_folder
-    from scarlet.folder_state import read_metrics
+    from scarlet.output.folder_state import read_metrics
     from scarlet.report_text import length, unit_of, volume
 
     results = evaluate_folder(args.folder, args.envelope)
@@ -258,7 +258,7 @@ def _run_export(args: argparse.Namespace) -> int:
         out,
         {key: value for key, value in settings.items() if value is not None},
     )
-    from scarlet.folder_state import read_metrics
+    from scarlet.output.folder_state import read_metrics
     from scarlet.report_text import unit_of, with_units
 
     print(_format_report(with_units(report, unit_of(read_metrics(args.folder) or {}))))
@@ -272,7 +272,7 @@ def _configure_backends(p: argparse.ArgumentParser) -> None:
 
 
 def _run_backends(args: argparse.Namespace) -> int:
-    from scarlet.registry import available_backends, get_backend
+    from scarlet.backend.registry import available_backends, get_backend
 
     for name in available_backends():
         cls = get_backend(name)
@@ -314,15 +314,15 @@ COMMANDS: dict[str, tuple[str, Command]] = {
     "backends": ("list installed collision backends", (_configure_backends, _run_backends)),
     "config": (
         "the resolved config and where each value came from",
-        _delegate("scarlet.config_report", "configure_config_parser", "run_config_command"),
+        _delegate("scarlet.config.report", "configure_config_parser", "run_config_command"),
     ),
     "fit": (
         "search settings whose aggregates agree with an observed aggregate",
-        _delegate("scarlet.fit", "configure_fit_parser", "run_fit_command"),
+        _delegate("scarlet.fit.search", "configure_fit_parser", "run_fit_command"),
     ),
     "sweep": (
         "ensembles and parameter sweeps, on all cores or a Dask cluster",
-        _delegate("scarlet.sweep", "configure_sweep_parser", "run_sweep_command"),
+        _delegate("scarlet.sweep.driver", "configure_sweep_parser", "run_sweep_command"),
     ),
     "examples": (
         "copy the example configs, shapes and size tables into a folder",

@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from scarlet.aggregate import Placement, ShapeSpec
-from scarlet.backend import Backend, Body
+from scarlet.backend.interface import Backend, Body
 from scarlet.errors import ConfigError
-from scarlet.shapes import Shape
+from scarlet.placements import Placement, ShapeSpec
+from scarlet.shapes.shape import Shape
 
 
 class EnvelopePoints:
@@ -54,7 +54,7 @@ class EnvelopePoints:
         if backend is not None and backend.name == name:
             self._backend = backend
             return
-        from scarlet.registry import get_backend
+        from scarlet.backend.registry import get_backend
 
         cls = get_backend(name)
         if cls.envelope != name:

@@ -10,14 +10,15 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from scarlet import atomic, shape_options
-from scarlet.aggregate import Aggregate, ShapeSpec
+from scarlet import atomic
+from scarlet.backend.registry import available_backends, get_backend
+from scarlet.config import shape_options
 from scarlet.envelope import EnvelopePoints
 from scarlet.json_files import read_json
 from scarlet.metrics import evaluate
+from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.print_target import PrintTarget
-from scarlet.registry import available_backends, get_backend
-from scarlet.shapes import Shape, load_shape
+from scarlet.shapes.shape import Shape, load_shape
 
 
 def load_saved(folder: str | Path) -> tuple[Aggregate, dict[str, Any], dict[ShapeSpec, Shape]]:

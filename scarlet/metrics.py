@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 
 from scarlet import progress
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.envelope import EnvelopePoints, HullTracker
-from scarlet.shapes import Shape
+from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.shapes.shape import Shape
 
 HISTORY_COLUMNS = ("n_particles", "porosity", "size", "density", "radius_gyration")
 

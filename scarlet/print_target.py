@@ -1,7 +1,7 @@
 """The print target: how big the printed aggregate is and what the printer can make.
 
 The ``[print]`` config table (and ``scarlet export --print-size/--min-feature``) is
-engine-level and backend-neutral; :meth:`scarlet.backend.Backend.export` receives it.
+engine-level and backend-neutral; :meth:`scarlet.backend.interface.Backend.export` receives it.
 A backend that writes a print file scales the aggregate so that the longest side of its
 bounding box (what a slicer shows) is ``size_mm`` millimetres, and makes every feature
 that holds the print together (the necks at contacts) at least ``min_feature_mm`` wide.

@@ -2,9 +2,9 @@
 
 :class:`MinimalBackend` (``"minimal"``) represents every shape by one sphere, its
 bounding sphere about the centre of mass (or the sphere of equal volume): the smallest
-backend that honours the whole contract of :mod:`scarlet.backend`, written to be read
+backend that honours the whole contract of :mod:`scarlet.backend.interface`, written to be read
 (see ``docs/backends.md``). It does not implement the optional
-:meth:`~scarlet.backend.Scene.overlapping`.
+:meth:`~scarlet.backend.interface.Scene.overlapping`.
 
 :class:`BackendContract` is a pytest test class: subclass it in a test module, set
 :attr:`~BackendContract.backend_class` (and :attr:`~BackendContract.options`), and
@@ -18,7 +18,7 @@ pytest runs every check of the contract against that backend::
         options = {"resolution": 2}
 
 A backend that is not installed through an entry point is registered for the test's
-duration (:func:`scarlet.registry.register_backend`), so the build checks can name it.
+duration (:func:`scarlet.backend.registry.register_backend`), so the build checks can name it.
 """
 
 from __future__ import annotations
@@ -33,11 +33,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from scarlet.aggregate import Placement, ShapeSpec
-from scarlet.backend import Backend, Contact, Scene, supports_overlapping
+from scarlet.backend.interface import Backend, Contact, Scene, supports_overlapping
+from scarlet.config.options import Option, OptionTable
 from scarlet.errors import BackendError
-from scarlet.options import Option, OptionTable
-from scarlet.shapes import Shape, load_shape
+from scarlet.placements import Placement, ShapeSpec
+from scarlet.shapes.shape import Shape, load_shape
 
 
 @dataclass(frozen=True)
@@ -138,7 +138,7 @@ class MinimalBackend(Backend):
 @contextmanager
 def backend_available(cls: type[Backend]) -> Iterator[str]:
     """Make ``cls`` available by name while the block runs; yield its name."""
-    from scarlet.registry import available_backends, register_backend, unregister_backend
+    from scarlet.backend.registry import available_backends, register_backend, unregister_backend
 
     if cls.name in available_backends():
         yield cls.name
@@ -194,7 +194,7 @@ class BackendContract:
         return backend, body, scene
 
     def test_declares_a_name_and_options(self) -> None:
-        from scarlet.registry import get_backend
+        from scarlet.backend.registry import get_backend
 
         cls = self.backend_class
         assert get_backend(cls) is cls
@@ -273,8 +273,8 @@ class BackendContract:
         json.dumps(backend.describe(body))
 
     def test_builds_reproducibly_without_lonely_particles(self, tmp_path: Path) -> None:
-        from scarlet.build import grow
-        from scarlet.config import BuildConfig
+        from scarlet.config.build_config import BuildConfig
+        from scarlet.growth.driver import grow
 
         with backend_available(self.backend_class) as name:
             doc = {

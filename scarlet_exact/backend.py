@@ -14,12 +14,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
-from scarlet.aggregate import Aggregate, ShapeSpec
-from scarlet.backend import Backend, CliFlag
+from scarlet.backend.interface import Backend, CliFlag
 from scarlet.cache import ArrayCache
-from scarlet.options import Option, OptionTable
+from scarlet.config.options import Option, OptionTable
+from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.print_target import PrintTarget
-from scarlet.shapes import Shape
+from scarlet.shapes.shape import Shape
 from scarlet_exact.body import ExactBody
 from scarlet_exact.decompose import convex_parts
 from scarlet_exact.printable import export_aggregate

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import fcl
 import numpy as np
 
-from scarlet.shapes import Shape
+from scarlet.shapes.shape import Shape
 from scarlet_exact.decompose import ConvexParts
 from scarlet_exact.fcl_geometry import convex_geometry, flatten_faces, mesh_geometry
 

@@ -39,10 +39,10 @@ import trimesh
 from scipy.spatial import ConvexHull
 
 from scarlet import progress
-from scarlet.aggregate import Aggregate, ShapeSpec
 from scarlet.errors import ConfigError, ShapeError
+from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.print_target import PrintTarget
-from scarlet.shapes import Shape, feret_diameter
+from scarlet.shapes.shape import Shape, feret_diameter
 from scarlet_exact import mesh_checks
 from scarlet_exact.necks import Neck, find_necks
 from scarlet_exact.print_files import can_write_3mf, write_3mf, write_stl

@@ -47,9 +47,9 @@ from typing import Any
 import fcl
 import numpy as np
 
-from scarlet.aggregate import Placement
-from scarlet.backend import Contact, Scene
+from scarlet.backend.interface import Contact, Scene
 from scarlet.errors import BackendError
+from scarlet.placements import Placement
 from scarlet_exact.body import ExactBody, Part
 from scarlet_exact.fcl_geometry import mesh_geometry
 

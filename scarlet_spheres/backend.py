@@ -20,11 +20,11 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from scarlet import atomic
-from scarlet.backend import Backend, CandidateBound, Contact, Contacts, Scene
+from scarlet.backend.interface import Backend, CandidateBound, Contact, Contacts, Scene
 from scarlet.cache import ArrayCache
+from scarlet.config.options import Option, OptionTable
 from scarlet.errors import ConfigError
-from scarlet.meshes import write_placed_meshes
-from scarlet.options import Option, OptionTable
+from scarlet.shapes.placed_meshes import write_placed_meshes
 from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.contact import (
     ClusterBounds,
@@ -38,9 +38,9 @@ from scarlet_spheres.contact import (
 from scarlet_spheres.packing import fibonacci_sphere, sphere_packing
 
 if TYPE_CHECKING:
-    from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+    from scarlet.placements import Aggregate, Placement, ShapeSpec
     from scarlet.print_target import PrintTarget
-    from scarlet.shapes import Shape
+    from scarlet.shapes.shape import Shape
 
 
 def _mean_width(hull: ConvexHull) -> float:
@@ -175,7 +175,7 @@ class SphereScene(Scene):
         units of round-off). In ``"stepping"`` mode it is below the last outward step
         (at most a few ``fine_step`` × size), the paper's resolution, and partners are the
         bodies within the larger of that and ``tolerance``. ``min_travel``: see
-        :meth:`scarlet.backend.Scene.first_contact` (used by the analytic mode).
+        :meth:`scarlet.backend.interface.Scene.first_contact` (used by the analytic mode).
         """
         moving = moving_spheres(body, scale, rotation, start, direction)
         if self.contact == "analytic":
@@ -198,7 +198,7 @@ class SphereScene(Scene):
         bound: CandidateBound | None = None,
     ) -> Contacts:
         """First contacts of a batch of candidates (see
-        :meth:`scarlet.backend.Scene.first_contacts`): in ``"analytic"`` mode all at once
+        :meth:`scarlet.backend.interface.Scene.first_contacts`): in ``"analytic"`` mode all at once
         (:func:`scarlet_spheres.batched.batched_contacts`), the same contacts as
         :meth:`first_contact` gives one by one; in ``"stepping"`` mode, and for a single
         candidate (loose setups), one by one."""

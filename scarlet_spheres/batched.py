@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from scarlet.backend import CandidateBound, Contacts
+from scarlet.backend.interface import CandidateBound, Contacts
 from scarlet_spheres.compiled import first_impacts
 from scarlet_spheres.contact import (
     SphereSet,
@@ -127,9 +127,9 @@ def batched_contacts(
         (M, 3, 3), (M, 3) and (M, 3): rotation, start and direction of motion of each
         candidate (directions need not be unit).
     max_travel, tolerance
-        As in :meth:`scarlet.backend.Scene.first_contact`.
+        As in :meth:`scarlet.backend.interface.Scene.first_contact`.
     bound
-        The caller's candidate bound (:data:`scarlet.backend.CandidateBound`) or None.
+        The caller's candidate bound (:data:`scarlet.backend.interface.CandidateBound`) or None.
     compiled
         Use the compiled kernel (:mod:`scarlet_spheres.compiled`) for the search:
         ``None`` when numba is installed, ``False`` for the pure-numpy reference.

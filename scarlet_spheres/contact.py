@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from scarlet.backend import Contact
+from scarlet.backend.interface import Contact
 
 if TYPE_CHECKING:
     from scarlet_spheres.backend import SphereBody

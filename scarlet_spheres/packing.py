@@ -47,7 +47,7 @@ from scarlet.cache import ArrayCache, cache_key
 from scarlet.errors import ShapeError
 
 if TYPE_CHECKING:
-    from scarlet.shapes import Shape
+    from scarlet.shapes.shape import Shape
 
 #: Pool points closer than this fraction of the mesh size to an obstacle count as
 #: "not free": they would give spheres of no volume, and embree's single-precision ray
@@ -263,7 +263,7 @@ def pack_spheres(
     ----------
     mesh
         Closed, outward-wound mesh, centred on its centre of mass (a
-        :attr:`scarlet.shapes.Shape.mesh`).
+        :attr:`scarlet.shapes.shape.Shape.mesh`).
     n_spheres
         N_sp, number of spheres.
     n_candidates

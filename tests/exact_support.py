@@ -5,10 +5,10 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
-from scarlet.aggregate import Aggregate, ShapeSpec
-from scarlet.meshes import placed_mesh
-from scarlet.shapes import Shape
-from scarlet.shooting import RayGrowth
+from scarlet.growth.shooting import RayGrowth
+from scarlet.placements import Aggregate, ShapeSpec
+from scarlet.shapes.placed_meshes import placed_mesh
+from scarlet.shapes.shape import Shape
 from scarlet_exact.body import ExactBody
 from scarlet_exact.fcl_geometry import mesh_geometry
 from scarlet_exact.scene import ExactScene

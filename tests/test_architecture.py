@@ -59,7 +59,10 @@ def import_graph(top_level_only: bool) -> nx.DiGraph:
 
 def test_no_import_cycles_among_modules():
     graph = import_graph(top_level_only=True)
-    assert ("scarlet.config", "scarlet.options") in graph.edges  # the graph sees imports
+    assert (
+        "scarlet.config.build_config",
+        "scarlet.config.options",
+    ) in graph.edges  # the graph sees imports
     cycles = list(nx.simple_cycles(graph))
     assert not cycles, f"import cycles (module level): {cycles[:5]}"
     # Imports inside functions (lazy) must not close a cycle either, except through a

@@ -8,9 +8,9 @@ from typing import ClassVar
 
 import pytest
 
-from scarlet import registry
-from scarlet.backend import Backend
-from scarlet.config import BuildConfig
+from scarlet.backend import registry
+from scarlet.backend.interface import Backend
+from scarlet.config.build_config import BuildConfig
 from scarlet.errors import BackendError, ConfigError
 from scarlet.testing import BackendContract, MinimalBackend, backend_available
 from scarlet_exact.backend import ExactBackend

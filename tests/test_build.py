@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from scarlet.build import Grower, grow
-from scarlet.config import BuildConfig
+from scarlet.config.build_config import BuildConfig
 from scarlet.errors import ScarletError
-from scarlet.output import build_to_folder
+from scarlet.growth.driver import Grower, grow
+from scarlet.output.writing import build_to_folder
 
 
 def config_doc(**placement) -> dict:
@@ -96,7 +96,7 @@ def test_same_seed_gives_an_identical_placements_file(tmp_path):
 @pytest.mark.parametrize("backend", ["spheres", "exact"])
 @pytest.mark.parametrize("select", ["core_cm", "aggregate_cm"])
 def test_discarding_losing_candidates_early_changes_no_placement(monkeypatch, backend, select):
-    import scarlet.build
+    import scarlet.growth.driver
 
     doc = config_doc(
         backend=backend, cone_aperture_deg=50.0, n_rays=5, n_orientations=4, select=select
@@ -104,7 +104,7 @@ def test_discarding_losing_candidates_early_changes_no_placement(monkeypatch, ba
     doc["sizes"] = {"values": [2.0, 3.0, 4.0, 2.5] * 2}
     doc["core"] = {"shape": "ellipsoid", "axes": [10.0, 7.0, 5.0], "size": 10.0}
     early: list[float] = []
-    original = scarlet.build.Grower.place_next
+    original = scarlet.growth.driver.Grower.place_next
 
     def spy(grower):
         first_contacts = grower.scene.first_contacts
@@ -119,17 +119,17 @@ def test_discarding_losing_candidates_early_changes_no_placement(monkeypatch, ba
         grower.scene.first_contacts = recording
         return original(grower)
 
-    monkeypatch.setattr(scarlet.build.Grower, "place_next", spy)
+    monkeypatch.setattr(scarlet.growth.driver.Grower, "place_next", spy)
     pruned = grow(make(doc)).aggregate.to_json()
     assert early, "no candidate was discarded early"
     # Without the bound every candidate is searched to its exact contact.
-    monkeypatch.setattr(scarlet.build, "entry_travel", lambda *args: -math.inf)
+    monkeypatch.setattr(scarlet.growth.driver, "entry_travel", lambda *args: -math.inf)
     full = grow(make(doc)).aggregate.to_json()
     assert json.dumps(pruned) == json.dumps(full)
 
 
 def test_entry_travel_is_where_the_path_enters_the_ball():
-    from scarlet.build import entry_travel
+    from scarlet.growth.driver import entry_travel
 
     start, ray, target = np.array([10.0, 0, 0]), np.array([1.0, 0, 0]), np.zeros(3)
     # The path start − s·ray runs through the target: it enters the ball of radius 3 at 7.

@@ -191,7 +191,7 @@ def test_export_makes_a_printable_stl_of_a_sphere_built_aggregate(tmp_path):
 
 
 def test_examples_copies_every_shipped_file_and_its_configs_load(tmp_path):
-    from scarlet.config import load_config
+    from scarlet.config.build_config import load_config
     from scarlet.examples_files import examples_dir
 
     target = tmp_path / "mine"

@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scarlet.config import apply_overrides, load_config
+from scarlet.config.build_config import apply_overrides, load_config
 from scarlet.errors import BackendError, ConfigError
+from scarlet.growth.arrival_plan import plan_arrivals, read_size_table
 from scarlet.print_target import PrintTarget
-from scarlet.sizes import plan_arrivals, read_size_table
 
 DATA = Path(__file__).resolve().parents[1] / "examples" / "data"
 

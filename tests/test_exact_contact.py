@@ -8,10 +8,10 @@ import pytest
 from exact_support import ELLIPSOID, SPHERE, TOLERANCE, close_pairs, grow, mesh_objects
 from scipy.spatial import ConvexHull
 
-from scarlet.aggregate import Placement, ShapeSpec
+from scarlet.backend.registry import get_backend
 from scarlet.errors import BackendError, ShapeError
-from scarlet.registry import get_backend
-from scarlet.shapes import load_shape
+from scarlet.placements import Placement, ShapeSpec
+from scarlet.shapes.shape import load_shape
 from scarlet_exact.backend import ExactBackend
 from scarlet_exact.fcl_geometry import (
     check_convex,

@@ -7,10 +7,10 @@ import pytest
 import trimesh
 from scipy.spatial import ConvexHull, Delaunay
 
-from scarlet.aggregate import Placement, ShapeSpec
 from scarlet.cache import ArrayCache
 from scarlet.errors import ConfigError
-from scarlet.shapes import centred_shape, load_shape
+from scarlet.placements import Placement, ShapeSpec
+from scarlet.shapes.shape import centred_shape, load_shape
 from scarlet_exact import decompose
 from scarlet_exact.backend import ExactBackend
 from scarlet_exact.decompose import convex_parts, run_coacd

@@ -9,11 +9,11 @@ import pytest
 import trimesh
 from exact_support import ELLIPSOID, SPHERE, grow
 
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.errors import ShapeError
-from scarlet.meshes import placed_meshes
+from scarlet.placements import Aggregate, Placement, ShapeSpec
 from scarlet.print_target import PrintTarget
-from scarlet.shapes import load_shape
+from scarlet.shapes.placed_meshes import placed_meshes
+from scarlet.shapes.shape import load_shape
 from scarlet_exact.backend import ExactBackend
 from scarlet_exact.mesh_checks import self_intersections, stl_surface, surface_defects
 from scarlet_exact.printable import export_aggregate, export_printable, overlap_volume

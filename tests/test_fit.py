@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from scarlet.config import load_config
+from scarlet.config.build_config import load_config
 from scarlet.errors import ConfigError
-from scarlet.fit import run_fit, score
-from scarlet.fit_spec import Observation, design, load_fit
+from scarlet.fit.search import run_fit, score
+from scarlet.fit.spec import Observation, design, load_fit
 from scarlet.toml_text import dumps
 
 BASE = """

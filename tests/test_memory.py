@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 import scarlet.memory
-from scarlet.aggregate import Aggregate, Placement
 from scarlet.errors import ScarletError
 from scarlet.memory import available_bytes, require
-from scarlet.shapes import load_shape
+from scarlet.placements import Aggregate, Placement
+from scarlet.shapes.shape import load_shape
 from scarlet_exact.backend import ExactBackend
 from tests.exact_support import SPHERE
 

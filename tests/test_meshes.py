@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import trimesh
 
-import scarlet.meshes
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+import scarlet.shapes.placed_meshes
 from scarlet.errors import ConfigError
-from scarlet.meshes import STL_HEADER_BYTES, STL_TRIANGLE_BYTES, write_placed_meshes
-from scarlet.shapes import load_shape
+from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.shapes.placed_meshes import STL_HEADER_BYTES, STL_TRIANGLE_BYTES, write_placed_meshes
+from scarlet.shapes.shape import load_shape
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +32,10 @@ def _expected_bounds(aggregate, shapes):
 def test_budgeted_stl_fits_and_reads_back_as_every_particle(grid, tmp_path, monkeypatch):
     aggregate, shapes = grid
     calls = []
-    real = scarlet.meshes.decimated
-    monkeypatch.setattr(scarlet.meshes, "decimated", lambda *a: calls.append(1) or real(*a))
+    real = scarlet.shapes.placed_meshes.decimated
+    monkeypatch.setattr(
+        scarlet.shapes.placed_meshes, "decimated", lambda *a: calls.append(1) or real(*a)
+    )
     budget = 27 * 400 * STL_TRIANGLE_BYTES + STL_HEADER_BYTES
     facts = write_placed_meshes(aggregate, shapes, tmp_path / "a.stl", max_bytes=budget)
     path = tmp_path / "a.stl"

@@ -7,12 +7,12 @@ import pytest
 import trimesh
 from scipy.spatial import ConvexHull
 
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
-from scarlet.build import grow
-from scarlet.config import BuildConfig
+from scarlet.config.build_config import BuildConfig
 from scarlet.envelope import EnvelopePoints, HullTracker
+from scarlet.growth.driver import grow
 from scarlet.metrics import coordination, evaluate, fractal_fit
-from scarlet.shapes import centred_shape
+from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.shapes.shape import centred_shape
 
 
 def test_hull_tracker_matches_a_full_hull_and_keeps_only_hull_vertices():

@@ -6,13 +6,13 @@ from pathlib import Path
 
 import pytest
 
-from scarlet.builtin_shapes import builtin_names, builtin_parameters
+from scarlet.backend.registry import available_backends, get_backend
 from scarlet.cli import main
-from scarlet.config import TABLES, PlacementConfig
+from scarlet.config.build_config import TABLES, PlacementConfig
+from scarlet.config.options import REQUIRED, Option, OptionTable
+from scarlet.config.reference import BEGIN, END, config_reference, with_reference
 from scarlet.errors import ConfigError
-from scarlet.options import REQUIRED, Option, OptionTable
-from scarlet.reference import BEGIN, END, config_reference, with_reference
-from scarlet.registry import available_backends, get_backend
+from scarlet.shapes.builtin import builtin_names, builtin_parameters
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -88,7 +88,7 @@ def test_reference_covers_every_table_backend_and_shape():
 def test_readme_config_reference_is_up_to_date():
     text = README.read_text(encoding="utf-8")
     assert BEGIN in text and END in text
-    assert with_reference(text) == text, "run: python -m scarlet.reference README.md"
+    assert with_reference(text) == text, "run: python -m scarlet.config.reference README.md"
 
 
 def test_backends_command_prints_what_each_option_means(capsys):

@@ -7,11 +7,11 @@ import json
 
 import pytest
 
-from scarlet.build import Grower
-from scarlet.config import BuildConfig
+from scarlet.config.build_config import BuildConfig
 from scarlet.errors import ScarletError
-from scarlet.folder_state import is_complete
-from scarlet.output import build_to_folder
+from scarlet.growth.driver import Grower
+from scarlet.output.folder_state import is_complete
+from scarlet.output.writing import build_to_folder
 
 DOC = {
     "core": {"shape": "sphere", "size": 10.0},

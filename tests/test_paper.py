@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from scarlet.config import BuildConfig
+from scarlet.config.build_config import BuildConfig
 from validation import paper, suite
 from validation.context import QUICK
 

@@ -10,11 +10,11 @@ import pytest
 import trimesh
 from matplotlib.figure import Figure
 
-from scarlet import plots
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
 from scarlet.errors import ScarletError
-from scarlet.meshes import placed_meshes
-from scarlet.shapes import load_shape
+from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.plotting import render
+from scarlet.shapes.placed_meshes import placed_meshes
+from scarlet.shapes.shape import load_shape
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -62,23 +62,23 @@ def history_rows(n: int) -> list[dict[str, float]]:
 
 
 def render_buffers(meshes, elevation=20.0, azimuth=30.0, size=400, half_width=2.0):
-    soup = plots._orient_outward(plots._gather(meshes), len(meshes))
+    soup = render._orient_outward(render._gather(meshes), len(meshes))
     vertices, faces, face_body = soup.vertices, soup.faces, soup.face_body
-    basis = plots._view_basis(elevation, azimuth)
+    basis = render._view_basis(elevation, azimuth)
     screen = vertices @ basis.T
     scale = size / (2.0 * half_width)
     u = (screen[:, 0] + half_width) * scale
     v = (half_width - screen[:, 1]) * scale
-    depth, face, weights = plots._rasterise(u, v, screen[:, 2], faces, size)
+    depth, face, weights = render._rasterise(u, v, screen[:, 2], faces, size)
     return depth, face, weights, face_body, scale
 
 
 def test_view_basis_is_a_rotation_with_z_up():
-    basis = plots._view_basis(25.0, -60.0)
+    basis = render._view_basis(25.0, -60.0)
     assert np.allclose(basis @ basis.T, np.eye(3))
     assert np.isclose(np.linalg.det(basis), 1.0)
     assert basis[1, 2] > 0  # screen up has a positive z component
-    assert np.allclose(plots._view_basis(90.0, 0.0)[2], [0.0, 0.0, 1.0])
+    assert np.allclose(render._view_basis(90.0, 0.0)[2], [0.0, 0.0, 1.0])
 
 
 def test_sphere_covers_its_projected_disc():
@@ -118,7 +118,7 @@ def test_nearer_body_hides_farther_one():
 
 def test_simplify_meets_the_face_budget_and_keeps_bodies_apart():
     meshes = [sphere(1.0, (3.0 * k, 0.0, 0.0), subdivisions=4) for k in range(4)]
-    simple = plots._simplify(plots._gather(meshes), pixel=0.01, max_triangles=2000)
+    simple = render._simplify(render._gather(meshes), pixel=0.01, max_triangles=2000)
     new_vertices, new_faces, new_body = simple.vertices, simple.faces, simple.face_body
     assert 0 < len(new_faces) <= 2000
     assert set(new_body.tolist()) == {0, 1, 2, 3}
@@ -130,13 +130,13 @@ def test_simplify_meets_the_face_budget_and_keeps_bodies_apart():
 
 def test_clustering_of_far_apart_bodies_falls_back_to_row_comparison():
     # 1e12 apart with cells of 1e-3: more cells than an int64 index can count.
-    near = plots._gather([sphere(1.0), sphere(1.0, (3.0, 0.0, 0.0))])
-    far = plots._gather([sphere(1.0), sphere(1.0, (1e12, 0.0, 0.0))])
-    assert len(plots._cluster_vertices(far, 1e-3).faces) == len(
-        plots._cluster_vertices(near, 1e-3).faces
+    near = render._gather([sphere(1.0), sphere(1.0, (3.0, 0.0, 0.0))])
+    far = render._gather([sphere(1.0), sphere(1.0, (1e12, 0.0, 0.0))])
+    assert len(render._cluster_vertices(far, 1e-3).faces) == len(
+        render._cluster_vertices(near, 1e-3).faces
     )
     # A cell larger than a body collapses it completely.
-    assert len(plots._cluster_vertices(near, 10.0).faces) == 0
+    assert len(render._cluster_vertices(near, 10.0).faces) == 0
 
 
 # ----------------------------------------------------------------------------------------
@@ -154,7 +154,7 @@ def colour_masks(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def test_plot_aggregate_shows_core_and_coating(tmp_path, coated_sphere):
     out = tmp_path / "aggregate.png"
-    plots.plot_aggregate(coated_sphere, out, title="test", unit="µm", resolution=300)
+    render.plot_aggregate(coated_sphere, out, title="test", unit="µm", resolution=300)
     image = read_png(out)
     assert image.shape[0] > 500 and image.shape[1] > 1000  # two panels side by side
     assert image.std() > 0.1
@@ -168,7 +168,7 @@ def test_plot_aggregate_shows_core_and_coating(tmp_path, coated_sphere):
 
 def test_plot_aggregate_colours_follow_core_count(tmp_path, coated_sphere):
     out = tmp_path / "all_coating.png"
-    plots.plot_aggregate(coated_sphere, out, core_count=0, resolution=200)
+    render.plot_aggregate(coated_sphere, out, core_count=0, resolution=200)
     orange, grey = colour_masks(read_png(out))
     assert orange.sum() < 50  # no core colour anywhere, legend included
     assert grey.mean() > 0.05
@@ -176,8 +176,8 @@ def test_plot_aggregate_colours_follow_core_count(tmp_path, coated_sphere):
 
 def test_plot_aggregate_is_deterministic(tmp_path, coated_sphere):
     first, second = tmp_path / "a.png", tmp_path / "b.png"
-    plots.plot_aggregate(coated_sphere, first, resolution=200)
-    plots.plot_aggregate(coated_sphere, second, resolution=200)
+    render.plot_aggregate(coated_sphere, first, resolution=200)
+    render.plot_aggregate(coated_sphere, second, resolution=200)
     assert np.array_equal(read_png(first), read_png(second))
 
 
@@ -187,7 +187,7 @@ def test_plot_aggregate_simplifies_big_aggregates(tmp_path):
     for direction in rng.normal(size=(60, 3)):
         meshes.append(sphere(0.6, 3.4 * direction / np.linalg.norm(direction)))
     out = tmp_path / "big.png"
-    plots.plot_aggregate(meshes, out, max_triangles=5_000, resolution=300, views=[(30, 45)])
+    render.plot_aggregate(meshes, out, max_triangles=5_000, resolution=300, views=[(30, 45)])
     orange, grey = colour_masks(read_png(out))
     assert orange.mean() > 0.01 and grey.mean() > 0.01
 
@@ -201,22 +201,22 @@ def test_plot_aggregate_real_shapes(tmp_path, menger2_stl, particle_stl):
     coating.apply_scale(0.3 / np.linalg.norm(coating.vertices, axis=1).max())
     meshes = [core] + [coating.copy().apply_translation([x, 0.0, 1.1]) for x in (-0.4, 0.4)]
     out = tmp_path / "menger.png"
-    plots.plot_aggregate(meshes, out, unit="mm", resolution=250)
+    render.plot_aggregate(meshes, out, unit="mm", resolution=250)
     orange, grey = colour_masks(read_png(out))
     assert orange.mean() > 0.02 and grey.mean() > 0.002
 
 
 def test_plot_aggregate_rejects_bad_input(tmp_path, coated_sphere):
     with pytest.raises(ValueError, match="at least one mesh"):
-        plots.plot_aggregate([], tmp_path / "x.png")
+        render.plot_aggregate([], tmp_path / "x.png")
     with pytest.raises(ValueError, match="core_count"):
-        plots.plot_aggregate(coated_sphere, tmp_path / "x.png", core_count=99)
+        render.plot_aggregate(coated_sphere, tmp_path / "x.png", core_count=99)
     broken = coated_sphere[1].copy()
     broken.vertices[0] = [np.nan, 0.0, 0.0]
     with pytest.raises(ValueError, match=r"meshes \[1\]"):
-        plots.plot_aggregate([coated_sphere[0], broken], tmp_path / "x.png")
+        render.plot_aggregate([coated_sphere[0], broken], tmp_path / "x.png")
     with pytest.raises(ScarletError, match="cannot write a figure as 'xyz'"):
-        plots.plot_aggregate(coated_sphere, tmp_path / "x.xyz", resolution=64)
+        render.plot_aggregate(coated_sphere, tmp_path / "x.xyz", resolution=64)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -242,8 +242,8 @@ def ellipsoid_aggregate(n: int = 12) -> tuple[Aggregate, dict]:
 def test_plot_placements_matches_the_placed_meshes(tmp_path):
     aggregate, shapes = ellipsoid_aggregate()
     record, meshes = tmp_path / "record.png", tmp_path / "meshes.png"
-    plots.plot_placements(aggregate, shapes, record, resolution=300)
-    plots.plot_aggregate(placed_meshes(aggregate, shapes), meshes, resolution=300)
+    render.plot_placements(aggregate, shapes, record, resolution=300)
+    render.plot_aggregate(placed_meshes(aggregate, shapes), meshes, resolution=300)
     a, b = read_png(record), read_png(meshes)
     assert a.shape == b.shape
     # Same bodies at the same places: only the sub-pixel simplification differs.
@@ -255,11 +255,11 @@ def test_plot_placements_matches_the_placed_meshes(tmp_path):
 
 def test_plot_placements_within_a_small_budget(tmp_path):
     aggregate, shapes = ellipsoid_aggregate(40)
-    soup = plots._placement_soup(aggregate, shapes, pixel=0.005, max_triangles=3_000)
+    soup = render._placement_soup(aggregate, shapes, pixel=0.005, max_triangles=3_000)
     assert 0 < len(soup.faces) <= 3_000
     assert set(soup.face_body.tolist()) == set(range(len(aggregate)))
     out = tmp_path / "small_budget.png"
-    plots.plot_placements(aggregate, shapes, out, max_triangles=3_000, resolution=200)
+    render.plot_placements(aggregate, shapes, out, max_triangles=3_000, resolution=200)
     orange, grey = colour_masks(read_png(out))
     assert orange.mean() > 0.01 and grey.mean() > 0.01
 
@@ -268,7 +268,7 @@ def test_plot_placements_needs_every_shape(tmp_path):
     aggregate, shapes = ellipsoid_aggregate(3)
     core_only = {aggregate.core.shape: shapes[aggregate.core.shape]}
     with pytest.raises(ValueError, match=r"no loaded shape for ellipsoid\(axes"):
-        plots.plot_placements(aggregate, core_only, tmp_path / "x.png")
+        render.plot_placements(aggregate, core_only, tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -284,15 +284,15 @@ def test_failure_while_saving_leaves_no_file(tmp_path, monkeypatch, coated_spher
 
     monkeypatch.setattr(Figure, "savefig", half_written)
     with pytest.raises(OSError, match="disk full"):
-        plots.plot_aggregate(coated_sphere, tmp_path / "aggregate.png", resolution=64)
+        render.plot_aggregate(coated_sphere, tmp_path / "aggregate.png", resolution=64)
     with pytest.raises(OSError, match="disk full"):
-        plots.plot_history(history_rows(5), tmp_path / "porosity.png")
+        render.plot_history(history_rows(5), tmp_path / "porosity.png")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
     out = tmp_path / "porosity.png"
-    plots.plot_history(history_rows(5), out)
+    render.plot_history(history_rows(5), out)
     before = out.read_bytes()
 
     def failing(self, fname, **kwargs):
@@ -301,7 +301,7 @@ def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Figure, "savefig", failing)
     with pytest.raises(RuntimeError):
-        plots.plot_history(history_rows(50), out)
+        render.plot_history(history_rows(50), out)
     assert out.read_bytes() == before
     assert no_leftovers(tmp_path) == []
 
@@ -313,9 +313,9 @@ def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
 
 def test_plot_history_from_rows_and_from_columns(tmp_path):
     rows = history_rows(30)
-    plots.plot_history(rows, tmp_path / "rows.png", title="run", unit="µm")
+    render.plot_history(rows, tmp_path / "rows.png", title="run", unit="µm")
     columns = {key: [row[key] for row in rows] for key in rows[0]}
-    plots.plot_history(columns, tmp_path / "columns.png")
+    render.plot_history(columns, tmp_path / "columns.png")
     a, b = read_png(tmp_path / "rows.png"), read_png(tmp_path / "columns.png")
     assert a.shape[0] > a.shape[1]  # porosity and D_agg panels stacked
     assert a.std() > 0.05 and b.std() > 0.05
@@ -326,30 +326,30 @@ def test_plot_history_porosity_only(tmp_path):
         {"n_particles": r["n_particles"], "porosity": r["porosity"], "backend": "spheres"}
         for r in history_rows(8)
     ]
-    plots.plot_history(rows, tmp_path / "p.png")
+    render.plot_history(rows, tmp_path / "p.png")
     image = read_png(tmp_path / "p.png")
     assert image.shape[1] > image.shape[0]  # one panel only
 
 
 def test_empty_history_gives_a_plot_with_a_note(tmp_path):
     out = tmp_path / "empty.png"
-    plots.plot_history([], out)
+    render.plot_history([], out)
     assert read_png(out).std() > 0.01
 
 
 def test_bad_history_is_a_clear_error(tmp_path):
     with pytest.raises(ScarletError, match="lacks column 'porosity'"):
-        plots.plot_history(
+        render.plot_history(
             [{"n_particles": 1, "porosity": 0.1}, {"n_particles": 2}], tmp_path / "x.png"
         )
     with pytest.raises(ScarletError, match="lacks the 'porosity' column"):
-        plots.plot_history([{"n_particles": 1, "density": 2.0}], tmp_path / "x.png")
+        render.plot_history([{"n_particles": 1, "density": 2.0}], tmp_path / "x.png")
     with pytest.raises(ScarletError, match="lacks the 'porosity' column"):
-        plots.plot_history({"n_particles": [1, 2]}, tmp_path / "x.png")
+        render.plot_history({"n_particles": [1, 2]}, tmp_path / "x.png")
     with pytest.raises(ScarletError, match="differ in length"):
-        plots.plot_history({"n_particles": [1, 2], "porosity": [0.1]}, tmp_path / "x.png")
+        render.plot_history({"n_particles": [1, 2], "porosity": [0.1]}, tmp_path / "x.png")
     with pytest.raises(ScarletError, match="non-numeric"):
-        plots.plot_history([{"n_particles": 1, "porosity": "high"}], tmp_path / "x.png")
+        render.plot_history([{"n_particles": 1, "porosity": "high"}], tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -359,7 +359,7 @@ def test_bad_history_is_a_clear_error(tmp_path):
 
 
 def test_band_statistics_of_ragged_curves():
-    stats = plots.band_statistics([[0.0, 0.0, 0.0], [1.0, 1.0], [0.5, np.nan]])
+    stats = render.band_statistics([[0.0, 0.0, 0.0], [1.0, 1.0], [0.5, np.nan]])
     assert stats["x"].tolist() == [1, 2, 3]
     assert stats["count"].tolist() == [3, 2, 1]
     assert np.allclose(stats["mean"], [0.5, 0.5, 0.0])
@@ -368,7 +368,7 @@ def test_band_statistics_of_ragged_curves():
     assert np.allclose(stats["high"][:2], [0.84, 0.84])
     assert np.isnan(stats["low"][2]) and np.isnan(stats["high"][2])
     with pytest.raises(ValueError, match="no values"):
-        plots.band_statistics([[], [np.nan]])
+        render.band_statistics([[], [np.nan]])
 
 
 def test_plot_bands(tmp_path):
@@ -379,12 +379,12 @@ def test_plot_bands(tmp_path):
         "single": [[0.3, 0.35, 0.4]],
     }
     out = tmp_path / "bands.png"
-    plots.plot_bands(curves, out, title="ensemble")
+    render.plot_bands(curves, out, title="ensemble")
     assert read_png(out).std() > 0.05
     with pytest.raises(ValueError, match="at least one label"):
-        plots.plot_bands({}, out)
+        render.plot_bands({}, out)
     with pytest.raises(ValueError, match="'empty' has no data"):
-        plots.plot_bands({"ok": [[0.1]], "empty": [[]]}, out)
+        render.plot_bands({"ok": [[0.1]], "empty": [[]]}, out)
 
 
 def test_plot_xy(tmp_path):
@@ -393,23 +393,23 @@ def test_plot_xy(tmp_path):
         "spheres": ([10, 100, 1000], [0.55, 0.5, 0.48], [0.02, 0.01, 0.01]),
         "exact": ([10, 100, 1000], [0.47, 0.47, 0.47], None),
     }
-    plots.plot_xy(points, out, "spheres per particle", "final porosity", "sweep", xscale="log")
+    render.plot_xy(points, out, "spheres per particle", "final porosity", "sweep", xscale="log")
     assert read_png(out).std() > 0.05
     with pytest.raises(ValueError, match="different lengths"):
-        plots.plot_xy({"bad": ([1, 2], [0.1], None)}, out, "x", "y")
+        render.plot_xy({"bad": ([1, 2], [0.1], None)}, out, "x", "y")
     with pytest.raises(ValueError, match="at least one series"):
-        plots.plot_xy({}, out, "x", "y")
+        render.plot_xy({}, out, "x", "y")
 
 
 def test_scale_bar_lengths_are_round():
-    assert plots._nice_length(0.37) == 0.2
-    assert plots._nice_length(5.0) == 5.0
-    assert plots._nice_length(99.0) == 50.0
-    assert plots._nice_length(123.0) == 100.0
+    assert render._nice_length(0.37) == 0.2
+    assert render._nice_length(5.0) == 5.0
+    assert render._nice_length(99.0) == 50.0
+    assert render._nice_length(123.0) == 100.0
 
 
 def test_length_unit_label():
-    assert plots.length_unit_label(1e-6) == "µm"
-    assert plots.length_unit_label(1e-3) == "mm"
-    assert plots.length_unit_label(1.0) == "m"
-    assert plots.length_unit_label(2.5e-5) == "2.5e-05 m"
+    assert render.length_unit_label(1e-6) == "µm"
+    assert render.length_unit_label(1e-3) == "mm"
+    assert render.length_unit_label(1.0) == "m"
+    assert render.length_unit_label(2.5e-5) == "2.5e-05 m"

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scarlet.build import Grower
-from scarlet.config import BuildConfig
-from scarlet.config_report import resolved_sources
+from scarlet.config.build_config import BuildConfig
+from scarlet.config.preset import PRESETS
+from scarlet.config.report import resolved_sources
 from scarlet.errors import ConfigError
-from scarlet.preset import PRESETS
+from scarlet.growth.driver import Grower
 from scarlet_spheres.packing import pack_spheres
 
 
@@ -110,9 +110,9 @@ def test_config_report_names_the_source_of_each_value(tmp_path: Path):
 
 
 def test_evaluate_uses_the_per_shape_options_of_the_build(tmp_path: Path):
-    from scarlet.build import grow
     from scarlet.evaluate import evaluate_folder
-    from scarlet.output import write_outputs
+    from scarlet.growth.driver import grow
+    from scarlet.output.writing import write_outputs
 
     doc = ash_doc(preset="scarlet-1.0", output={"pictures": False})
     doc["core"]["size"] = 40.0
@@ -124,9 +124,9 @@ def test_evaluate_uses_the_per_shape_options_of_the_build(tmp_path: Path):
 
 
 def test_examples_say_what_they_mean():
-    from scarlet.config import load_config
-    from scarlet.fit_spec import load_fit
-    from scarlet.sweep_spec import load_sweep
+    from scarlet.config.build_config import load_config
+    from scarlet.fit.spec import load_fit
+    from scarlet.sweep.spec import load_sweep
 
     examples = Path(__file__).resolve().parent.parent / "examples"
     for name in ("27Sk21_loose", "27Sk21_tight", "EJ15_loose", "EJ15_tight"):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from scarlet.sampling import (
+from scarlet.growth.sampling import (
     cap_directions,
     paper_rotations,
     rotations,

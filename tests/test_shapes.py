@@ -14,11 +14,11 @@ import trimesh
 from scipy.spatial import ConvexHull
 from scipy.spatial.distance import pdist
 
-from scarlet.aggregate import ShapeSpec
-from scarlet.builtin_shapes import builtin_mesh
 from scarlet.errors import ConfigError, ShapeError
-from scarlet.mesh_repair import closed_mesh
-from scarlet.shapes import builtin_names, feret_diameter, load_shape, shape_report
+from scarlet.placements import ShapeSpec
+from scarlet.shapes.builtin import builtin_mesh
+from scarlet.shapes.repair import closed_mesh
+from scarlet.shapes.shape import builtin_names, feret_diameter, load_shape, shape_report
 
 
 def builtin(name: str, **params: object):

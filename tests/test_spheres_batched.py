@@ -11,9 +11,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import scarlet_spheres.batched
-from scarlet.backend import Scene
-from scarlet.build import SelectionBound, grow
-from scarlet.config import BuildConfig, load_config
+from scarlet.backend.interface import Scene
+from scarlet.config.build_config import BuildConfig, load_config
+from scarlet.growth.driver import SelectionBound, grow
 from scarlet_spheres.backend import SphereBody, SphereScene, moving_spheres
 from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.compiled import AVAILABLE

@@ -9,10 +9,10 @@ import pytest
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+from scarlet.backend.registry import get_backend
 from scarlet.errors import ConfigError
-from scarlet.registry import get_backend
-from scarlet.shapes import Shape, load_shape
+from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.shapes.shape import Shape, load_shape
 from scarlet_spheres.backend import SphereBackend, SphereBody, SphereScene
 from scarlet_spheres.contact import (
     MovingSpheres,

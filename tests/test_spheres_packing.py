@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from scarlet.aggregate import ShapeSpec
 from scarlet.cache import ArrayCache
-from scarlet.shapes import Shape, centred_shape, load_shape
+from scarlet.placements import ShapeSpec
+from scarlet.shapes.shape import Shape, centred_shape, load_shape
 from scarlet_spheres import packing
 from scarlet_spheres.packing import (
     SurfaceDistance,

@@ -26,9 +26,9 @@ import pytest
 from scarlet import atomic
 from scarlet.errors import ConfigError, ScarletError
 from scarlet.runner import folder_lock
-from scarlet.sweep import configure_sweep_parser, run_sweep, run_sweep_command
-from scarlet.sweep_run import check_folder
-from scarlet.sweep_spec import SweepSpec, load_sweep, run_seed
+from scarlet.sweep.driver import configure_sweep_parser, run_sweep, run_sweep_command
+from scarlet.sweep.run_folders import check_folder
+from scarlet.sweep.spec import SweepSpec, load_sweep, run_seed
 
 BUILD = """
 [core]
@@ -66,7 +66,7 @@ GRID = """
 #: ``scarlet sweep`` in a separate process (its parser alone, as the CLI registers it).
 SWEEP_COMMAND = (
     "import argparse, sys\n"
-    "from scarlet.sweep import configure_sweep_parser, run_sweep_command\n"
+    "from scarlet.sweep.driver import configure_sweep_parser, run_sweep_command\n"
     "parser = argparse.ArgumentParser(prog='scarlet sweep')\n"
     "configure_sweep_parser(parser)\n"
     "sys.exit(run_sweep_command(parser.parse_args(sys.argv[1:])))\n"

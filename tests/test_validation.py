@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scarlet.aggregate import ShapeSpec
 from scarlet.errors import ScarletError
-from scarlet.shapes import load_shape
+from scarlet.placements import ShapeSpec
+from scarlet.shapes.shape import load_shape
 from validation.cli import configure_compare_parser, run_compare_command
 from validation.geometry import (
     arrangements,
@@ -174,7 +174,7 @@ def test_invariant_rows_catch_each_violation():
 
 
 def test_placement_difference_sees_any_changed_coordinate():
-    from scarlet.aggregate import Aggregate, Placement
+    from scarlet.placements import Aggregate, Placement
 
     spec = ShapeSpec.of("sphere")
     core = Placement(spec, 1.0, np.eye(3), np.zeros(3))

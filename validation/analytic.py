@@ -23,10 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from scarlet.aggregate import Aggregate, Placement, ShapeSpec
+from scarlet.backend.registry import get_backend
 from scarlet.evaluate import evaluate_aggregate
-from scarlet.registry import get_backend
-from scarlet.shapes import Shape, load_shape
+from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.shapes.shape import Shape, load_shape
 from validation.compare import study_specs
 from validation.context import Context
 from validation.geometry import (

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from scarlet.config import read_document
+from scarlet.config.build_config import read_document
 from validation.invariants import invariant_rows
 from validation.record_store import RecordStore
 from validation.report import markdown_table, number, write_report
@@ -248,7 +248,7 @@ def study_from_records(
     tolerance
         See :func:`summarise`.
     """
-    from scarlet.plots import plot_bands
+    from scarlet.plotting.render import plot_bands
 
     rows, table = summarise(label, records, tolerance)
     study = Study(label, list(records), rows, table)

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 
 from scarlet import atomic
-from scarlet.aggregate import ShapeSpec
-from scarlet.plots import plot_xy
-from scarlet.shapes import Shape, load_shape
+from scarlet.placements import ShapeSpec
+from scarlet.plotting.render import plot_xy
+from scarlet.shapes.shape import Shape, load_shape
 from validation.analytic import sphere_tolerance
 from validation.compare import study_specs
 from validation.context import Context

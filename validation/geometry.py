@@ -25,9 +25,9 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
 
-from scarlet.aggregate import Aggregate, Placement
-from scarlet.backend import Backend
-from scarlet.shapes import Shape
+from scarlet.backend.interface import Backend
+from scarlet.placements import Aggregate, Placement
+from scarlet.shapes.shape import Shape
 
 BALL = 4.0 / 3.0 * math.pi
 

@@ -19,7 +19,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 
-from scarlet.registry import get_backend
+from scarlet.backend.registry import get_backend
 from validation.context import Context
 from validation.results import Row, Section
 from validation.runs import RunRecord

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from scarlet.config import read_document
+from scarlet.config.build_config import read_document
 from validation.compare import seeds_for
 from validation.context import Context
 from validation.report import number

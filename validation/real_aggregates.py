@@ -16,7 +16,7 @@ import math
 import time
 from typing import Any
 
-from scarlet.config import read_document
+from scarlet.config.build_config import read_document
 from validation.compare import DEFAULT_SETTINGS, seeds_for, study_from_records, study_specs
 from validation.context import Context
 from validation.report import number

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from scarlet import atomic
-from scarlet.output import versions
+from scarlet.output.writing import versions
 from validation.results import CHECKS, CSV_COLUMNS, Row, Section
 
 

@@ -22,16 +22,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from scarlet import atomic
-from scarlet.aggregate import Aggregate
-from scarlet.backend import supports_overlapping
-from scarlet.build import BuildResult, grow
-from scarlet.config import BuildConfig, apply_overrides
+from scarlet.backend.interface import supports_overlapping
+from scarlet.config.build_config import BuildConfig, apply_overrides
 from scarlet.envelope import EnvelopePoints
-from scarlet.folder_state import METRICS_NAME
-from scarlet.meshes import placed_meshes
+from scarlet.growth.driver import BuildResult, grow
 from scarlet.metrics import evaluate
-from scarlet.output import history_csv, metrics_document
+from scarlet.output.folder_state import METRICS_NAME
+from scarlet.output.writing import history_csv, metrics_document
+from scarlet.placements import Aggregate
 from scarlet.runner import run_tasks
+from scarlet.shapes.placed_meshes import placed_meshes
 
 if TYPE_CHECKING:
     from validation.record_store import RecordStore
@@ -73,7 +73,7 @@ class Setting:
         backend is labelled by N_sp, the exact backend by its decomposition, any other
         backend by its non-default options.
         """
-        from scarlet.registry import get_backend
+        from scarlet.backend.registry import get_backend
 
         cls = get_backend(self.backend)
         table = dict((document or {}).get(self.backend, {}) or {})
@@ -194,7 +194,7 @@ class RunRecord:
     overlapping_pairs
         Pairs of bodies the backend's own geometry finds interpenetrating, on a replay
         of the aggregate into a fresh scene (must be 0; -1 when the backend's scene does
-        not implement the optional :meth:`~scarlet.backend.Scene.overlapping`).
+        not implement the optional :meth:`~scarlet.backend.interface.Scene.overlapping`).
     overlap_volume, solid_volume
         Volume in which the placed meshes interpenetrate (NaN if not measured), and
         ΣV_int.
@@ -247,7 +247,7 @@ def overlapping_pairs(config: BuildConfig, result: BuildResult) -> int:
     """Replay an aggregate into a fresh scene of its backend; count interpenetrating pairs.
 
     Each body is checked against all bodies placed before it with the scene's own
-    :meth:`~scarlet.backend.Scene.overlapping`, so every pair is tested once. Returns -1
+    :meth:`~scarlet.backend.interface.Scene.overlapping`, so every pair is tested once. Returns -1
     when the scene does not implement that optional method.
     """
     scene = result.backend.new_scene()

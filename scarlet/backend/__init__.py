@@ -1,0 +1,1 @@
+"""The collision-backend contract, the registry of installed backends, their CLI flags."""

@@ -1,0 +1,344 @@
+"""The collision-backend interface that the placement driver calls.
+
+A backend turns each shape into a *body* (its own per-shape representation: a sphere
+packing, a set of convex parts, ...) and keeps a :class:`Scene`, the collision state
+of the growing aggregate. The driver only ever asks a scene three things: add a placed
+body, find where a body first touches the aggregate when it translates along a ray (for
+all the candidates of one cone at once: :meth:`Scene.first_contacts`, which by default
+asks :meth:`Scene.first_contact` for each), and (for checks) which bodies a placement
+would overlap. Porosity needs the backend's
+envelope points; exports write the backend's files.
+
+Backends register themselves under the entry-point group ``scarlet.backends`` (see
+:mod:`scarlet.backend.registry`); the engine knows nothing else about them.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+
+import numpy as np
+
+from scarlet.config.options import OptionTable, options_from_defaults
+
+if TYPE_CHECKING:
+    from scarlet.placements import Aggregate, Placement, ShapeSpec
+    from scarlet.print_target import PrintTarget
+    from scarlet.shapes.shape import Shape
+
+
+class Body(Protocol):
+    """A backend's per-shape representation, at the scale the shape was loaded at."""
+
+    shape: Shape
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Where a translating body first touches the aggregate.
+
+    Attributes
+    ----------
+    travel
+        Distance moved along the (unit) direction from the start point until first
+        touch. At ``start + travel * direction`` the body overlaps nothing and its gap to
+        the aggregate is below the contact tolerance.
+    partners
+        Scene indices of the bodies it touches there (within the tolerance).
+    """
+
+    travel: float
+    partners: tuple[int, ...]
+
+
+#: The engine's candidate bound for :meth:`Scene.first_contacts`: given the first-contact
+#: travels known exactly so far (one per candidate, NaN where not known), the travel per
+#: candidate below which it cannot win.
+CandidateBound = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """First contacts of a batch of candidates (see :meth:`Scene.first_contacts`).
+
+    Attributes
+    ----------
+    travel
+        (M,) travel of each candidate until first touch; ``inf`` for a miss. For a
+        candidate that cannot win, any travel below its bound.
+    partners
+        Per candidate, the scene indices of the bodies it touches (as in
+        :class:`Contact`); ``None`` for a miss or a candidate that cannot win.
+    """
+
+    travel: np.ndarray
+    partners: tuple[tuple[int, ...] | None, ...]
+
+
+@dataclass(frozen=True)
+class CliFlag:
+    """A command-line flag that a backend contributes (it sets one of its options).
+
+    Attributes
+    ----------
+    flag
+        The flag, e.g. ``"--bond"``.
+    option
+        The backend option it sets (its type, bounds and doc come from the declaration).
+    commands
+        The commands that take it (``"build"``, ``"export"``).
+    """
+
+    flag: str
+    option: str
+    commands: tuple[str, ...] = ("build", "export")
+
+
+class Scene(ABC):
+    """Collision state of one growing aggregate (bodies in world position)."""
+
+    @abstractmethod
+    def add(self, body: Body, placement: Placement) -> int:
+        """Fix ``body`` at ``placement``; return its scene index (0, 1, 2, ... in order)."""
+
+    @abstractmethod
+    def first_contact(
+        self,
+        body: Body,
+        scale: float,
+        rotation: np.ndarray,
+        start: np.ndarray,
+        direction: np.ndarray,
+        max_travel: float,
+        tolerance: float,
+        min_travel: float = 0.0,
+    ) -> Contact | None:
+        """Translate a body from ``start`` along ``direction`` until it first touches.
+
+        Parameters
+        ----------
+        body
+            The moving body (from :meth:`Backend.prepare`).
+        scale, rotation
+            Its scale factor and 3×3 rotation.
+        start
+            Initial position of its centre of mass; the body must not overlap the scene
+            there (the driver starts outside the aggregate's bounding sphere).
+        direction
+            Unit vector of motion.
+        max_travel
+            Give up after this distance.
+        tolerance
+            Absolute contact tolerance: the final gap is in ``[0, tolerance]``.
+        min_travel
+            The caller discards a contact before this travel (the candidate cannot
+            win). As soon as the backend knows that the body stops before it, it may
+            return any :class:`Contact` with a travel below ``min_travel`` (partners
+            unused) instead of refining the contact; ignoring it is also correct. A miss
+            is still reported as ``None``.
+
+        Returns
+        -------
+        Contact or None
+            ``None`` if the body travels ``max_travel`` without touching (a miss).
+        """
+
+    def first_contacts(
+        self,
+        body: Body,
+        scale: float,
+        rotations: np.ndarray,
+        starts: np.ndarray,
+        directions: np.ndarray,
+        max_travel: float,
+        tolerance: float,
+        bound: CandidateBound | None = None,
+    ) -> Contacts:
+        """First contacts of M candidates of one body (all the candidates of one cone).
+
+        Candidate i translates ``body`` (at ``scale``, rotated by ``rotations[i]``) from
+        ``starts[i]`` along ``directions[i]``, as in :meth:`first_contact`.
+
+        Parameters
+        ----------
+        body, scale, max_travel, tolerance
+            As in :meth:`first_contact`, shared by every candidate.
+        rotations, starts, directions
+            (M, 3, 3), (M, 3) and (M, 3): one row per candidate.
+        bound
+            The caller's candidate bound, or ``None``. The backend may call it at any
+            time with the travels it knows exactly so far (NaN where not known; ``inf``
+            for a miss) and report a candidate that stops before the bound returned for
+            it as one that cannot win (without refining it). Ignoring it is correct.
+
+        Returns
+        -------
+        Contacts
+            The travel and partners of every candidate.
+
+        Notes
+        -----
+        This default asks :meth:`first_contact` for each candidate in order, with the
+        bound given the travels of the earlier candidates as ``min_travel``. Backends
+        override it to evaluate the batch at once.
+        """
+        count = len(starts)
+        travel = np.full(count, np.nan)
+        result = np.full(count, np.inf)
+        partners: list[tuple[int, ...] | None] = [None] * count
+        limits = np.zeros(count)
+        changed = True
+        for i in range(count):
+            if bound is not None and changed:
+                limits = np.broadcast_to(np.asarray(bound(travel), dtype=float), (count,))
+                changed = False
+            contact = self.first_contact(
+                body, scale, rotations[i], starts[i], directions[i], max_travel, tolerance,
+                min_travel=float(limits[i]),
+            )  # fmt: skip
+            if contact is None:
+                travel[i] = np.inf
+                continue
+            result[i] = contact.travel
+            if contact.travel >= limits[i]:
+                travel[i] = contact.travel
+                partners[i] = contact.partners
+                changed = True
+        return Contacts(result, tuple(partners))
+
+    def overlapping(self, body: Body, placement: Placement, tolerance: float) -> tuple[int, ...]:
+        """Scene indices of bodies that ``body`` at ``placement`` penetrates by more than
+        ``tolerance``.
+
+        Optional: only the validation suite's no-interpenetration check calls it (see
+        :func:`supports_overlapping`). The default raises :class:`NotImplementedError`.
+        """
+        raise NotImplementedError(
+            f"{type(self).__name__} does not implement Scene.overlapping(); the "
+            "no-interpenetration check of the validation needs it"
+        )
+
+    @abstractmethod
+    def __len__(self) -> int:
+        """Number of bodies in the scene."""
+
+
+def supports_overlapping(scene: Scene) -> bool:
+    """True if ``scene``'s class implements the optional :meth:`Scene.overlapping`."""
+    return type(scene).overlapping is not Scene.overlapping
+
+
+class Backend(ABC):
+    """A collision method. Subclasses set :attr:`name`, :attr:`defaults` and implement
+    :meth:`prepare` and :meth:`new_scene`.
+
+    Parameters
+    ----------
+    options
+        Backend options (the config table named after the backend, e.g. ``[spheres]``);
+        unknown keys or bad values raise :class:`~scarlet.errors.ConfigError`.
+    cache_root
+        Root folder of the on-disk preprocessing cache; ``None`` for the default,
+        ``False`` to disable caching.
+    """
+
+    #: Registry name (``placement.backend`` in the config).
+    name: ClassVar[str]
+    #: Name of the envelope this backend's porosity uses natively.
+    envelope: ClassVar[str] = "mesh"
+    #: The declared options (the config table named after the backend). Subclasses
+    #: declare an :class:`~scarlet.config.options.OptionTable` titled ``"[name]"`` with noun
+    #: ``"option"``; :attr:`defaults` and :attr:`choices` are derived from it. (A
+    #: 0.1.0-style subclass that sets only ``defaults`` and ``choices`` still works.)
+    option_table: ClassVar[OptionTable] = OptionTable("[backend]", (), noun="option")
+    #: Option names and their default values (derived from :attr:`option_table`).
+    defaults: ClassVar[Mapping[str, Any]] = {}
+    #: For string options: the allowed values (derived from :attr:`option_table`).
+    choices: ClassVar[Mapping[str, tuple[str, ...]]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "option_table" not in cls.__dict__ and "defaults" in cls.__dict__:
+            cls.option_table = options_from_defaults(
+                f"[{getattr(cls, 'name', cls.__name__)}]", cls.defaults, cls.choices
+            )
+        cls.defaults = cls.option_table.defaults()
+        cls.choices = {o.name: o.choices for o in cls.option_table if o.choices}
+
+    def __init__(
+        self, options: Mapping[str, Any] | None = None, cache_root: str | Path | bool | None = None
+    ) -> None:
+        self.options: dict[str, Any] = self.validate_options(options or {})
+        self.cache_root = cache_root
+
+    @classmethod
+    def validate_options(cls, options: Mapping[str, Any]) -> dict[str, Any]:
+        """Check options against :attr:`option_table`; return the full set.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown option, a value of the wrong type or out of its declared
+            bounds or choices. Subclasses add checks between options in
+            :meth:`check_options`.
+        """
+        resolved = cls.option_table.resolve(options)
+        cls.check_options(resolved)
+        return resolved
+
+    @classmethod  # noqa: B027 (an optional hook: the default checks nothing more)
+    def check_options(cls, options: dict[str, Any]) -> None:
+        """Checks between resolved options; raise ConfigError on a bad combination."""
+
+    @classmethod
+    def cli_flags(cls) -> tuple[CliFlag, ...]:
+        """Command-line flags of ``scarlet build`` and ``scarlet export`` for this backend.
+
+        Each flag sets one of the backend's options (e.g. ``--bond`` sets
+        ``exact.bond``); the CLI adds the flags of every installed backend. The default
+        contributes none.
+        """
+        return ()
+
+    @abstractmethod
+    def prepare(self, shape: Shape) -> Body:
+        """Turn a loaded shape into this backend's body (cached where expensive)."""
+
+    @abstractmethod
+    def new_scene(self) -> Scene:
+        """Return an empty scene."""
+
+    def envelope_points(self, body: Body, placement: Placement) -> np.ndarray:
+        """World points whose convex hull is this backend's envelope of one body.
+
+        The default is the mesh envelope: the shape's convex-hull vertices.
+        """
+        return placement.apply(body.shape.hull_vertices)
+
+    def describe(self, body: Body) -> dict[str, Any]:
+        """Per-shape facts for reports (e.g. packing fraction, number of parts)."""
+        return {}
+
+    def export(
+        self,
+        aggregate: Aggregate,
+        bodies: Mapping[ShapeSpec, Body],
+        out_dir: Path,
+        target: PrintTarget | None = None,
+    ) -> dict[str, Any]:
+        """Write this backend's files for a finished aggregate into ``out_dir``.
+
+        ``target`` is the ``[print]`` table (``None``: its defaults); a backend that
+        writes a print file (``aggregate_print.stl``) follows it, others may ignore it.
+        The default writes ``aggregate.stl``: every placed mesh, transformed, in one file
+        (as the paper did), streamed, and no print file. Returns facts to merge into
+        ``metrics.json``.
+        """
+        from scarlet.shapes.placed_meshes import write_placed_meshes
+
+        shapes = {s: b.shape for s, b in bodies.items()}
+        return write_placed_meshes(aggregate, shapes, out_dir / "aggregate.stl")

@@ -1,0 +1,139 @@
+"""Presets: named sets of defaults, applied beneath a config file's own values.
+
+``preset = "scarlet-1.0"`` (a top-level config key, or ``--preset scarlet-1.0``) makes
+every default the choice of the original study (Rossi & Bonadonna 2021, its text and its
+published scripts), so that its real-aggregate runs are reproduced by one switch. Fields
+written in the file or given as flags still win. The preset's name is kept in the
+resolved config (``metrics.json`` records it).
+
+What ``scarlet-1.0`` sets, and why it is not our default:
+
+``placement.envelope = "spheres"``
+    Porosity from the hull of the outer sphere surfaces. With 15–30 spheres per ash
+    particle that hull is much smaller than the particles' own hull, so porosities come
+    out low (a flat ellipsoid's sphere hull can be smaller than its volume); our default
+    is the hull of the meshes.
+``placement.orientation = "paper"``
+    Z–X–Z Euler angles drawn uniformly, which is not uniform on SO(3); ours is uniform.
+``placement.select = "core_cm"``, ``placement.apex = "core_cm"``
+    The candidate kept is the one closest to the core's centre of mass, cone apex there;
+    our default keeps the one closest to the growing aggregate's centre of mass.
+``core.kind = "max_length"``, ``sizes.kind = "equivalent_diameter"``
+    The core is given by its maximum length (270 µm for 27Sk21, 40 µm for EJ15), the
+    coating by the measured equivalent diameters.
+``spheres.radius_rule = "vertex"``
+    A sphere's radius is the distance to the nearest mesh vertex, so spheres poke
+    through large faces; ours is the distance to the surface.
+``spheres.n_candidates = 11``
+    The study's loop (``N_iter_max_per_sphere = 10``) evaluates 11 candidate points per
+    sphere; ours tries 10.
+``spheres.step = 0.01``, ``spheres.fine_step = 0.0005``
+    The stepping constants δ and δ₂ of the study. Contact stays analytic (the study's
+    stepping finds the same contact to within its step, far slower); set
+    ``spheres.contact = "stepping"`` to use them.
+per-shape ``[spheres]`` options of the ash ellipsoids
+    ``fine_ash``: 15 spheres, started at the centre of mass, 200 candidates per sphere
+    (covers 0.456 of the volume); ``coarse_ash``: 30 spheres, started at a random
+    interior point, packing variant 14 (covers 0.444). The study's stored fillings
+    (``aggr_27_sk21.mat``) cover 0.466 (fine, first sphere at the centre) and 0.441
+    (coarse, first sphere 43 µm off the centre); the fine filling's sphere radii are
+    only reached with about 100–200 candidates per sphere on its mesh. A filling with
+    a random first sphere is one random draw whose coverage depends on where that
+    sphere lands: 25 draws for the built-in coarse-ash ellipsoid cover 0.34–0.56 (mean
+    0.41), so the preset names the draw that covers what the study's did (for the
+    built-in shape at its default resolution). Our default packs 300 spheres per shape,
+    starting from the inscribed sphere.
+
+Known defects of the original code that the preset does *not* copy: its shape-by-size
+test made every 27Sk21 coating particle a fine-ash ellipsoid (54 of the 750 should be
+coarse ash; the ``paper`` validation family has a row that emulates it), and its
+particle-pair script runs with one sphere per particle, which cannot have produced the
+published figure (the preset's pairs use 300).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+from typing import Any
+
+from scarlet.config.documents import apply_overrides, lookup
+from scarlet.errors import ConfigError
+
+#: Preset name -> dotted config keys and the values the preset gives them.
+PRESETS: dict[str, dict[str, Any]] = {
+    "scarlet-1.0": {
+        "placement.envelope": "spheres",
+        "placement.orientation": "paper",
+        "placement.select": "core_cm",
+        "placement.apex": "core_cm",
+        "core.kind": "max_length",
+        "sizes.kind": "equivalent_diameter",
+        "spheres.radius_rule": "vertex",
+        "spheres.n_candidates": 11,
+        "spheres.step": 0.01,
+        "spheres.fine_step": 0.0005,
+    },
+}
+
+#: Preset name -> built-in shape name -> backend -> per-shape options.
+SHAPE_PRESETS: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
+    "scarlet-1.0": {
+        "fine_ash": {"spheres": {"n_spheres": 15, "n_candidates": 200}},
+        "coarse_ash": {
+            "spheres": {"n_spheres": 30, "first_sphere": "random", "packing_variant": 14}
+        },
+    },
+}
+
+
+def preset_fills(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """The dotted keys the document's preset sets (those the document leaves unset).
+
+    Parameters
+    ----------
+    doc
+        A config document with an optional top-level ``preset`` key.
+
+    Returns
+    -------
+    dict
+        Dotted key -> value; empty without a preset. A per-shape option is filled only
+        when neither the shape's sub-table nor the backend's top-level table sets it.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown preset name.
+    """
+    name = doc.get("preset")
+    if name is None:
+        return {}
+    if name not in PRESETS:
+        raise ConfigError(
+            f"preset = {name!r}: unknown preset (presets: {', '.join(sorted(PRESETS))})"
+        )
+    fills = {key: value for key, value in PRESETS[name].items() if lookup(doc, key) is None}
+    coating = doc.get("coating", [])
+    tables = [("core", doc.get("core", {}))]
+    if isinstance(coating, list):
+        tables += [(f"coating.{i}", table) for i, table in enumerate(coating)]
+    for prefix, table in tables:
+        if not isinstance(table, Mapping):
+            continue
+        for backend, options in SHAPE_PRESETS[name].get(table.get("shape"), {}).items():
+            for field, value in options.items():
+                general = f"{backend}.{field}"
+                if lookup(table, general) is None and lookup(doc, general) is None:
+                    fills[f"{prefix}.{general}"] = value
+    return fills
+
+
+def apply_preset(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of ``doc`` with its preset's values filled in and the ``preset`` key removed."""
+    out = copy.deepcopy(dict(doc))
+    if isinstance(out.get("coating"), Mapping):
+        out["coating"] = [out["coating"]]
+    fills = preset_fills(out)
+    out.pop("preset", None)
+    return apply_overrides(out, fills)

@@ -1,0 +1,2 @@
+"""Growing an aggregate: the arrival plan, random directions and orientations, shooting
+a body along a ray, and the placement driver."""

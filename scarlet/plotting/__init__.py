@@ -1,0 +1,1 @@
+"""Figures: the z-buffer renderer of aggregates and the 2-D charts."""
