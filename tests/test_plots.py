@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 
 from scarlet.errors import ScarletError
 from scarlet.placements import Aggregate, Placement, ShapeSpec
-from scarlet.plotting import render
+from scarlet.plotting import charts, figure, render
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet.shapes.shape import load_shape
 
@@ -286,13 +286,13 @@ def test_failure_while_saving_leaves_no_file(tmp_path, monkeypatch, coated_spher
     with pytest.raises(OSError, match="disk full"):
         render.plot_aggregate(coated_sphere, tmp_path / "aggregate.png", resolution=64)
     with pytest.raises(OSError, match="disk full"):
-        render.plot_history(history_rows(5), tmp_path / "porosity.png")
+        charts.plot_history(history_rows(5), tmp_path / "porosity.png")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
     out = tmp_path / "porosity.png"
-    render.plot_history(history_rows(5), out)
+    charts.plot_history(history_rows(5), out)
     before = out.read_bytes()
 
     def failing(self, fname, **kwargs):
@@ -301,7 +301,7 @@ def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Figure, "savefig", failing)
     with pytest.raises(RuntimeError):
-        render.plot_history(history_rows(50), out)
+        charts.plot_history(history_rows(50), out)
     assert out.read_bytes() == before
     assert no_leftovers(tmp_path) == []
 
@@ -313,9 +313,9 @@ def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
 
 def test_plot_history_from_rows_and_from_columns(tmp_path):
     rows = history_rows(30)
-    render.plot_history(rows, tmp_path / "rows.png", title="run", unit="µm")
+    charts.plot_history(rows, tmp_path / "rows.png", title="run", unit="µm")
     columns = {key: [row[key] for row in rows] for key in rows[0]}
-    render.plot_history(columns, tmp_path / "columns.png")
+    charts.plot_history(columns, tmp_path / "columns.png")
     a, b = read_png(tmp_path / "rows.png"), read_png(tmp_path / "columns.png")
     assert a.shape[0] > a.shape[1]  # porosity and D_agg panels stacked
     assert a.std() > 0.05 and b.std() > 0.05
@@ -326,30 +326,30 @@ def test_plot_history_porosity_only(tmp_path):
         {"n_particles": r["n_particles"], "porosity": r["porosity"], "backend": "spheres"}
         for r in history_rows(8)
     ]
-    render.plot_history(rows, tmp_path / "p.png")
+    charts.plot_history(rows, tmp_path / "p.png")
     image = read_png(tmp_path / "p.png")
     assert image.shape[1] > image.shape[0]  # one panel only
 
 
 def test_empty_history_gives_a_plot_with_a_note(tmp_path):
     out = tmp_path / "empty.png"
-    render.plot_history([], out)
+    charts.plot_history([], out)
     assert read_png(out).std() > 0.01
 
 
 def test_bad_history_is_a_clear_error(tmp_path):
     with pytest.raises(ScarletError, match="lacks column 'porosity'"):
-        render.plot_history(
+        charts.plot_history(
             [{"n_particles": 1, "porosity": 0.1}, {"n_particles": 2}], tmp_path / "x.png"
         )
     with pytest.raises(ScarletError, match="lacks the 'porosity' column"):
-        render.plot_history([{"n_particles": 1, "density": 2.0}], tmp_path / "x.png")
+        charts.plot_history([{"n_particles": 1, "density": 2.0}], tmp_path / "x.png")
     with pytest.raises(ScarletError, match="lacks the 'porosity' column"):
-        render.plot_history({"n_particles": [1, 2]}, tmp_path / "x.png")
+        charts.plot_history({"n_particles": [1, 2]}, tmp_path / "x.png")
     with pytest.raises(ScarletError, match="differ in length"):
-        render.plot_history({"n_particles": [1, 2], "porosity": [0.1]}, tmp_path / "x.png")
+        charts.plot_history({"n_particles": [1, 2], "porosity": [0.1]}, tmp_path / "x.png")
     with pytest.raises(ScarletError, match="non-numeric"):
-        render.plot_history([{"n_particles": 1, "porosity": "high"}], tmp_path / "x.png")
+        charts.plot_history([{"n_particles": 1, "porosity": "high"}], tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -359,7 +359,7 @@ def test_bad_history_is_a_clear_error(tmp_path):
 
 
 def test_band_statistics_of_ragged_curves():
-    stats = render.band_statistics([[0.0, 0.0, 0.0], [1.0, 1.0], [0.5, np.nan]])
+    stats = charts.band_statistics([[0.0, 0.0, 0.0], [1.0, 1.0], [0.5, np.nan]])
     assert stats["x"].tolist() == [1, 2, 3]
     assert stats["count"].tolist() == [3, 2, 1]
     assert np.allclose(stats["mean"], [0.5, 0.5, 0.0])
@@ -368,7 +368,7 @@ def test_band_statistics_of_ragged_curves():
     assert np.allclose(stats["high"][:2], [0.84, 0.84])
     assert np.isnan(stats["low"][2]) and np.isnan(stats["high"][2])
     with pytest.raises(ValueError, match="no values"):
-        render.band_statistics([[], [np.nan]])
+        charts.band_statistics([[], [np.nan]])
 
 
 def test_plot_bands(tmp_path):
@@ -379,12 +379,12 @@ def test_plot_bands(tmp_path):
         "single": [[0.3, 0.35, 0.4]],
     }
     out = tmp_path / "bands.png"
-    render.plot_bands(curves, out, title="ensemble")
+    charts.plot_bands(curves, out, title="ensemble")
     assert read_png(out).std() > 0.05
     with pytest.raises(ValueError, match="at least one label"):
-        render.plot_bands({}, out)
+        charts.plot_bands({}, out)
     with pytest.raises(ValueError, match="'empty' has no data"):
-        render.plot_bands({"ok": [[0.1]], "empty": [[]]}, out)
+        charts.plot_bands({"ok": [[0.1]], "empty": [[]]}, out)
 
 
 def test_plot_xy(tmp_path):
@@ -393,12 +393,12 @@ def test_plot_xy(tmp_path):
         "spheres": ([10, 100, 1000], [0.55, 0.5, 0.48], [0.02, 0.01, 0.01]),
         "exact": ([10, 100, 1000], [0.47, 0.47, 0.47], None),
     }
-    render.plot_xy(points, out, "spheres per particle", "final porosity", "sweep", xscale="log")
+    charts.plot_xy(points, out, "spheres per particle", "final porosity", "sweep", xscale="log")
     assert read_png(out).std() > 0.05
     with pytest.raises(ValueError, match="different lengths"):
-        render.plot_xy({"bad": ([1, 2], [0.1], None)}, out, "x", "y")
+        charts.plot_xy({"bad": ([1, 2], [0.1], None)}, out, "x", "y")
     with pytest.raises(ValueError, match="at least one series"):
-        render.plot_xy({}, out, "x", "y")
+        charts.plot_xy({}, out, "x", "y")
 
 
 def test_scale_bar_lengths_are_round():
@@ -409,7 +409,7 @@ def test_scale_bar_lengths_are_round():
 
 
 def test_length_unit_label():
-    assert render.length_unit_label(1e-6) == "µm"
-    assert render.length_unit_label(1e-3) == "mm"
-    assert render.length_unit_label(1.0) == "m"
-    assert render.length_unit_label(2.5e-5) == "2.5e-05 m"
+    assert figure.length_unit_label(1e-6) == "µm"
+    assert figure.length_unit_label(1e-3) == "mm"
+    assert figure.length_unit_label(1.0) == "m"
+    assert figure.length_unit_label(2.5e-5) == "2.5e-05 m"

@@ -248,7 +248,7 @@ def study_from_records(
     tolerance
         See :func:`summarise`.
     """
-    from scarlet.plotting.render import plot_bands
+    from scarlet.plotting.charts import plot_bands
 
     rows, table = summarise(label, records, tolerance)
     study = Study(label, list(records), rows, table)

@@ -19,7 +19,7 @@ import math
 import time
 from typing import Any
 
-from scarlet.plotting.render import plot_xy
+from scarlet.plotting.charts import plot_xy
 from validation.context import Context
 from validation.report import markdown_table, number
 from validation.results import Figure, Row, Section

@@ -24,7 +24,7 @@ import numpy as np
 
 from scarlet import atomic
 from scarlet.placements import ShapeSpec
-from scarlet.plotting.render import plot_xy
+from scarlet.plotting.charts import plot_xy
 from scarlet.shapes.shape import Shape, load_shape
 from validation.analytic import sphere_tolerance
 from validation.compare import study_specs

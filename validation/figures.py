@@ -1,4 +1,4 @@
-"""Figures of the validation report that :mod:`scarlet.plotting.render` does not draw.
+"""Figures of the validation report that :mod:`scarlet.plotting` does not draw.
 
 A scatter of one quantity against another (same aggregate, two envelopes) and maps on the
 flatness–elongation plane. Both use matplotlib's object-oriented API on the Agg canvas

@@ -211,9 +211,9 @@ def plot_fit(spec: FitSpec, ranked: Sequence[Scored], path: Path) -> None:
     box (±1 s.d. of each observed quantity) and the best setting marked."""
     from matplotlib.patches import Rectangle
 
-    from scarlet.plotting.render import _new_figure, _save
+    from scarlet.plotting.figure import new_figure, save_figure
 
-    fig = _new_figure(6.4, 4.8)
+    fig = new_figure(6.4, 4.8)
     ax = fig.add_subplot()
     observed = {q.name: q for q in spec.observed}
     if "size" in observed and "porosity" in observed:
@@ -248,7 +248,7 @@ def plot_fit(spec: FitSpec, ranked: Sequence[Scored], path: Path) -> None:
     ax.set_ylabel("porosity")
     ax.set_title(f"{spec.source.stem}: {len(ranked)} settings × {spec.repetitions} builds")
     ax.legend(fontsize="small")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def write_best(spec: FitSpec, best: Scored, path: Path) -> None:

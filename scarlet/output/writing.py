@@ -105,7 +105,9 @@ def metrics_document(
 
 def write_pictures(result: BuildResult, out: Path) -> None:
     """``aggregate.png`` and ``porosity.png`` of a finished build."""
-    from scarlet.plotting.render import length_unit_label, plot_history, plot_placements
+    from scarlet.plotting.charts import plot_history
+    from scarlet.plotting.figure import length_unit_label
+    from scarlet.plotting.render import plot_placements
 
     title = (
         f"{result.metrics['n_particles']} particles, porosity {result.metrics['porosity']:.3f}"

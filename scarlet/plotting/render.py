@@ -1,21 +1,16 @@
-"""Figures: a shaded picture of an aggregate and plots of porosity against collisions.
+"""The shaded picture of an aggregate, seen from one or more sides.
 
-Everything is drawn with matplotlib's object-oriented API on the Agg canvas, so no
-display is needed and the caller's pyplot state (or backend) is never touched. Every
-file is written through :func:`scarlet.atomic.atomic_path`; the format follows the
-file suffix (PNG for ``.png``).
-
-The aggregate picture is not drawn with ``mplot3d`` (which sorts whole polygons, is
-slow, and gets the depth order of interlocking particles wrong) but rasterised here
-with a vectorised z-buffer: triangles with the same bounding-box shape are
-scan-converted together in numpy, the nearest surface wins each pixel, surfaces are
-Lambert-shaded from a key and a weak fill light with normals interpolated across each
-face (sharp creases, as on cubes and sponges, keep their face normals), farther surfaces
-are slightly darkened (depth cue), each particle's outline is inked where the visible
-particle changes, and the image is supersampled 2× for smooth edges. Above
-``max_triangles`` faces the meshes are simplified by vertex clustering on a grid that
-starts at one output pixel: :func:`plot_placements` does this once per shape and size
-class, :func:`plot_aggregate` on the placed meshes themselves.
+The picture is not drawn with ``mplot3d`` (which sorts whole polygons, is slow, and gets
+the depth order of interlocking particles wrong) but rasterised here with a vectorised
+z-buffer and shown on an Agg figure (:mod:`scarlet.plotting.figure`): triangles with the
+same bounding-box shape are scan-converted together in numpy, the nearest surface wins
+each pixel, surfaces are Lambert-shaded from a key and a weak fill light with normals
+interpolated across each face (sharp creases, as on cubes and sponges, keep their face
+normals), farther surfaces are slightly darkened (depth cue), each particle's outline is
+inked where the visible particle changes, and the image is supersampled 2× for smooth
+edges. Above ``max_triangles`` faces the meshes are simplified by vertex clustering on a
+grid that starts at one output pixel: :func:`plot_placements` does this once per shape
+and size class, :func:`plot_aggregate` on the placed meshes themselves.
 """
 
 from __future__ import annotations
@@ -27,20 +22,14 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import trimesh
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
 from matplotlib.patches import Patch
-from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from scarlet import atomic
-from scarlet.errors import ScarletError
+from scarlet.plotting.figure import new_figure, save_figure
 
 if TYPE_CHECKING:
     from scarlet.placements import Aggregate, ShapeSpec
     from scarlet.shapes.shape import Shape
-
-DPI = 150
-"""Resolution of every figure written by this module, in dots per inch."""
 
 CORE_COLOUR = (0.80, 0.40, 0.20)
 """Base RGB colour of the core (burnt orange)."""
@@ -66,43 +55,6 @@ _CHUNK_CANDIDATES = 1 << 22
 _SAMPLE_BODIES = 64
 _TRIAD_POINTS = 18.0
 _LEGEND_STRIP = 0.32  # room below each view for the scale bar and the triad
-_HISTORY_PLOTTED = ("n_particles", "porosity", "size")
-
-
-def length_unit_label(metres_per_unit: float) -> str:
-    """Symbol of a length unit given in metres (``1e-6`` → ``"µm"``), for axis labels.
-
-    Units that are not a power of a thousand of the metre are written as a multiple of
-    the metre (``2.5e-5`` → ``"2.5e-05 m"``).
-    """
-    for symbol, metres in (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9)):
-        if np.isclose(metres_per_unit, metres, rtol=1e-9, atol=0.0):
-            return symbol
-    return f"{metres_per_unit:g} m"
-
-
-# ----------------------------------------------------------------------------------------
-# Saving
-# ----------------------------------------------------------------------------------------
-
-
-def _new_figure(width: float, height: float) -> Figure:
-    """A figure on the Agg canvas (no pyplot, no display)."""
-    return Figure(figsize=(width, height), dpi=DPI, layout="constrained")
-
-
-def _save(fig: Figure, path: str | Path) -> None:
-    """Write ``fig`` to ``path`` atomically, in the format named by its suffix."""
-    target = Path(path)
-    fmt = target.suffix.lstrip(".").lower() or "png"
-    supported = fig.canvas.get_supported_filetypes()
-    if fmt not in supported:
-        raise ScarletError(
-            f"{target}: cannot write a figure as {fmt!r}; use one of "
-            + ", ".join(f".{ext}" for ext in sorted(supported))
-        )
-    with atomic.atomic_path(target) as tmp:
-        fig.savefig(tmp, format=fmt, dpi=DPI, facecolor="white")
 
 
 # ----------------------------------------------------------------------------------------
@@ -512,7 +464,7 @@ def _render(
     colours = _body_colours(n_bodies, core_count)
 
     n_coating = n_bodies - core_count
-    fig = _new_figure(5.6 * len(views), 6.2)
+    fig = new_figure(5.6 * len(views), 6.2)
     axes = fig.subplots(1, len(views), squeeze=False)[0]
     bar = _nice_length(0.4 * half_width)
     for k, (ax, (elevation, azimuth)) in enumerate(zip(axes, views, strict=True)):
@@ -560,7 +512,7 @@ def _render(
     if n_coating:
         handles.append(Patch(color=COATING_COLOUR, label=f"coating particles ({n_coating})"))
     fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), frameon=False)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_aggregate(
@@ -599,7 +551,7 @@ def plot_aggregate(
         (cell of one output pixel, enlarged until the budget is met).
     unit
         Length unit of the mesh coordinates, shown on the scale bar (e.g. ``"µm"``, see
-        :func:`length_unit_label`).
+        :func:`~scarlet.plotting.figure.length_unit_label`).
     views
         (elevation, azimuth) in degrees of each panel, matplotlib's 3-D convention
         (z up). The default shows the aggregate from two opposite sides.
@@ -755,322 +707,3 @@ def plot_placements(
         views=views,
         resolution=resolution,
     )
-
-
-# ----------------------------------------------------------------------------------------
-# Porosity history and ensembles
-# ----------------------------------------------------------------------------------------
-
-
-def _history_columns(
-    history: Sequence[Mapping[str, float]] | Mapping[str, Sequence[float]],
-) -> dict[str, np.ndarray]:
-    """The plotted columns of a history (rows or columns) as equal-length float arrays.
-
-    ``n_particles`` and ``porosity`` are required, ``size`` is used when present; other
-    columns are ignored.
-    """
-    if isinstance(history, Mapping):
-        available = [key for key in _HISTORY_PLOTTED if key in history]
-        rows = None
-    else:
-        rows = list(history)
-        available = [key for key in _HISTORY_PLOTTED if not rows or key in rows[0]]
-    for key in _HISTORY_PLOTTED[:2]:
-        if key not in available:
-            raise ScarletError(
-                f"porosity history lacks the {key!r} column "
-                f"(needs {', '.join(_HISTORY_PLOTTED[:2])}; {_HISTORY_PLOTTED[2]!r} is optional)"
-            )
-    try:
-        if rows is None:
-            columns = {k: np.asarray(history[k], dtype=float).reshape(-1) for k in available}
-        else:
-            columns = {k: np.array([float(row[k]) for row in rows]) for k in available}
-    except KeyError as exc:
-        raise ScarletError(f"porosity history row lacks column {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise ScarletError(f"porosity history has a non-numeric value ({exc})") from None
-    lengths = {k: len(v) for k, v in columns.items()}
-    if len(set(lengths.values())) > 1:
-        raise ScarletError(f"porosity history columns differ in length: {lengths}")
-    return columns
-
-
-def _line_style(n_points: int) -> dict[str, object]:
-    """Markers on short curves (a few collisions), plain lines on long ones."""
-    return {"marker": "o", "markersize": 3} if n_points <= 40 else {}
-
-
-def plot_history(
-    history: Sequence[Mapping[str, float]] | Mapping[str, Sequence[float]],
-    path: str | Path,
-    *,
-    title: str | None = None,
-    xlabel: str = "number of collisions",
-    unit: str = "",
-) -> None:
-    """Plot porosity (and aggregate size, if recorded) against the number of collisions.
-
-    This is the paper's "porosity in time" figure: one point per placed particle, x the
-    ``n_particles`` column, porosity on a fixed 0–1 axis so that runs can be compared by
-    eye. If a ``size`` column is present a second panel shows D_agg.
-
-    Parameters
-    ----------
-    history
-        Rows with ``n_particles`` (coating particles placed = collisions so far),
-        ``porosity`` and optionally ``size`` (D_agg), as in ``history.csv`` and
-        ``BuildResult.history``, or a mapping of those column names to arrays. Other
-        columns (``density``, ``radius_gyration``, ...) are ignored.
-    path
-        Output image, written atomically.
-    title
-        Figure title.
-    xlabel
-        Label of the x axis.
-    unit
-        Length unit of the sizes (e.g. ``"µm"``), shown on the D_agg axis.
-
-    Notes
-    -----
-    An empty history (an aggregate that is the core alone, which a config with no
-    coating sizes produces) is not an error: the figure is written with empty axes and
-    a note saying that no particle was placed, so that a build's output folder is
-    always complete.
-
-    Raises
-    ------
-    ScarletError
-        If a required column is missing, columns differ in length, or a value is not
-        a number.
-    """
-    columns = _history_columns(history)
-    x, porosity = columns["n_particles"], columns["porosity"]
-    size = columns.get("size")
-    panels = 2 if size is not None else 1
-    fig = _new_figure(7.0, 3.0 + 2.4 * panels)
-    axes = fig.subplots(panels, 1, sharex=True, squeeze=False)[:, 0]
-    style = _line_style(len(x))
-
-    axes[0].plot(x, porosity, color="tab:blue", lw=1.4, **style)
-    axes[0].set_ylim(0.0, 1.0)
-    axes[0].set_ylabel("porosity φ")
-    if len(x):
-        axes[0].set_title(f"final φ = {porosity[-1]:.3f}", loc="right", fontsize=9)
-    else:
-        axes[0].text(
-            0.5,
-            0.5,
-            "no coating particle was placed\n(the aggregate is the core alone)",
-            transform=axes[0].transAxes,
-            ha="center",
-            va="center",
-            color="0.35",
-        )
-    if size is not None:
-        axes[1].plot(x, size, color="tab:brown", lw=1.4, **style)
-        axes[1].set_ylabel("aggregate size $D_{agg}$" + (f" ({unit})" if unit else ""))
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel(xlabel)
-    axes[-1].xaxis.set_major_locator(MaxNLocator(integer=True, steps=[1, 2, 5, 10]))
-    axes[-1].set_xlim(0.0, float(x.max()) * 1.02 + 0.25 if len(x) else 1.0)
-    if title is not None:
-        fig.suptitle(title)
-    _save(fig, path)
-
-
-def _series_colours(n: int) -> list[tuple[float, float, float, float]]:
-    """Distinct colours: tab10 for up to 10 series, viridis beyond."""
-    from matplotlib import colormaps
-
-    if n <= 10:
-        return [colormaps["tab10"](k) for k in range(n)]
-    return [colormaps["viridis"](t) for t in np.linspace(0.0, 0.95, n)]
-
-
-def band_statistics(curves: Sequence[Sequence[float]]) -> dict[str, np.ndarray]:
-    """Mean and central 68 % band of repeated curves that may differ in length.
-
-    Parameters
-    ----------
-    curves
-        One curve per repetition; value k-1 of a curve belongs to x = k (e.g. the
-        porosity after collision k). NaN values count as missing.
-
-    Returns
-    -------
-    dict
-        ``x`` (1 … longest length), ``count`` (repetitions with a value at x), ``mean``
-        over those, and ``low`` / ``high``, their 16th and 84th percentiles (linear
-        interpolation; NaN where fewer than two repetitions have a value). The
-        percentile band is ±1σ for a normal spread but assumes no distribution.
-
-    Raises
-    ------
-    ValueError
-        If no curve has a value.
-    """
-    arrays = [np.asarray(c, dtype=float).reshape(-1) for c in curves]
-    longest = max((len(a) for a in arrays), default=0)
-    stack = np.full((len(arrays), longest), np.nan)
-    for k, values in enumerate(arrays):
-        stack[k, : len(values)] = values
-    present = np.isfinite(stack)
-    count = present.sum(axis=0)
-    if not count.any():
-        raise ValueError("band_statistics: the curves hold no values")
-    mean = np.where(present, stack, 0.0).sum(axis=0) / np.maximum(count, 1)
-    mean[count == 0] = np.nan
-    low = np.full(longest, np.nan)
-    high = np.full(longest, np.nan)
-    band = count >= 2
-    if band.any():
-        low[band], high[band] = np.nanpercentile(stack[:, band], [16.0, 84.0], axis=0)
-    return {
-        "x": np.arange(1, longest + 1),
-        "count": count,
-        "mean": mean,
-        "low": low,
-        "high": high,
-        "curves": stack,
-    }
-
-
-def plot_bands(
-    curves: Mapping[str, Sequence[Sequence[float]]],
-    path: str | Path,
-    *,
-    title: str | None = None,
-    xlabel: str = "number of collisions",
-    ylabel: str = "porosity φ",
-    ylim: tuple[float, float] | None = (0.0, 1.0),
-) -> None:
-    """Plot the mean and the 68 % band of repeated curves, one colour per label.
-
-    Each label's repetitions (e.g. porosity after collision 1, 2, ... of runs with
-    different seeds) may differ in length. At collision k the statistics use the
-    repetitions that reached k (see :func:`band_statistics`): the thick line is their
-    **mean**, the shaded band spans their **16th to 84th percentiles** (the central
-    68 %, ±1σ for a normal spread, without assuming one), drawn where at least two
-    repetitions are present. Each repetition is also drawn as a thin faint line.
-
-    Parameters
-    ----------
-    curves
-        Label → list of curves (one per repetition); value k-1 of a curve is plotted at
-        x = k.
-    path
-        Output image, written atomically.
-    title, xlabel, ylabel
-        Figure text.
-    ylim
-        y-axis limits (``None`` for automatic); porosity's full 0–1 range by default.
-
-    Raises
-    ------
-    ValueError
-        If there are no labels, or a label's curves hold no values.
-    """
-    if not curves:
-        raise ValueError("plot_bands needs at least one label")
-    stats = {}
-    for label, reps in curves.items():
-        try:
-            stats[label] = band_statistics(reps)
-        except ValueError:
-            raise ValueError(f"plot_bands: label {label!r} has no data") from None
-    fig = _new_figure(7.5, 5.0)
-    ax = fig.subplots()
-    for (label, st), colour in zip(stats.items(), _series_colours(len(stats)), strict=True):
-        x = st["x"]
-        for rep in st["curves"]:
-            ax.plot(x, rep, color=colour, lw=0.5, alpha=0.3)
-        ax.fill_between(x, st["low"], st["high"], color=colour, alpha=0.25, lw=0)
-        n_reps = len(st["curves"])
-        ax.plot(
-            x,
-            st["mean"],
-            color=colour,
-            lw=1.8,
-            label=f"{label} (n = {n_reps})",
-            **_line_style(len(x)),
-        )
-    if ylim is not None:
-        ax.set_ylim(*ylim)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.xaxis.set_major_locator(MaxNLocator(integer=True, steps=[1, 2, 5, 10]))
-    ax.grid(True, alpha=0.3)
-    ax.legend(title="mean, 16–84 % band", fontsize=8, title_fontsize=8)
-    if title is not None:
-        ax.set_title(title)
-    _save(fig, path)
-
-
-def plot_xy(
-    points: Mapping[str, tuple[Sequence[float], Sequence[float], Sequence[float] | None]],
-    path: str | Path,
-    xlabel: str,
-    ylabel: str,
-    title: str | None = None,
-    *,
-    xscale: str = "linear",
-    ylim: tuple[float, float] | None = None,
-) -> None:
-    """Plot one or more series y(x) with error bars (e.g. final porosity vs a parameter).
-
-    Parameters
-    ----------
-    points
-        Label → ``(x, y, yerr)``; ``yerr`` (one value per point, e.g. a standard
-        deviation over repetitions) may be ``None``. Points are joined in order of x.
-    path
-        Output image, written atomically.
-    xlabel, ylabel, title
-        Figure text.
-    xscale
-        ``"linear"`` or ``"log"`` (e.g. for the number of spheres per particle).
-    ylim
-        y-axis limits, automatic by default.
-
-    Raises
-    ------
-    ValueError
-        If there are no series, or a series' arrays differ in length.
-    """
-    if not points:
-        raise ValueError("plot_xy needs at least one series")
-    fig = _new_figure(7.0, 4.8)
-    ax = fig.subplots()
-    markers = "osD^vP*Xh<>"
-    for k, ((label, (x, y, yerr)), colour) in enumerate(
-        zip(points.items(), _series_colours(len(points)), strict=True)
-    ):
-        xs, ys = np.asarray(x, dtype=float).reshape(-1), np.asarray(y, dtype=float).reshape(-1)
-        err = None if yerr is None else np.asarray(yerr, dtype=float).reshape(-1)
-        if len(xs) != len(ys) or (err is not None and len(err) != len(xs)):
-            raise ValueError(f"plot_xy: series {label!r} has x, y and yerr of different lengths")
-        order = np.argsort(xs, kind="stable")
-        ax.errorbar(
-            xs[order],
-            ys[order],
-            yerr=None if err is None else err[order],
-            color=colour,
-            marker=markers[k % len(markers)],
-            markersize=5,
-            capsize=3,
-            lw=1.3,
-            label=label,
-        )
-    ax.set_xscale(xscale)
-    if ylim is not None:
-        ax.set_ylim(*ylim)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    if title is not None:
-        ax.set_title(title)
-    _save(fig, path)

@@ -109,7 +109,7 @@ def write_plots(out: Path, spec: SweepSpec, rows: Sequence[Mapping[str, Any]]) -
     Runs that failed are left out; a swept key that takes a single value among the
     finished runs gets no plot of its own.
     """
-    from scarlet.plotting.render import plot_bands, plot_xy
+    from scarlet.plotting.charts import plot_bands, plot_xy
 
     ok = [row for row in rows if row["status"] == "ok"]
     if not ok:

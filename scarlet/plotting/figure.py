@@ -1,0 +1,51 @@
+"""Figures on the Agg canvas, saved atomically: where every plot is created and written.
+
+Everything is drawn with matplotlib's object-oriented API on the Agg canvas, so no
+display is needed and the caller's pyplot state (or backend) is never touched. Every
+file is written through :func:`scarlet.atomic.atomic_path`; the format follows the
+file suffix (PNG for ``.png``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from scarlet import atomic
+from scarlet.errors import ScarletError
+
+DPI = 150
+"""Resolution of every figure written by scarlet, in dots per inch."""
+
+
+def length_unit_label(metres_per_unit: float) -> str:
+    """Symbol of a length unit given in metres (``1e-6`` → ``"µm"``), for axis labels.
+
+    Units that are not a power of a thousand of the metre are written as a multiple of
+    the metre (``2.5e-5`` → ``"2.5e-05 m"``).
+    """
+    for symbol, metres in (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9)):
+        if np.isclose(metres_per_unit, metres, rtol=1e-9, atol=0.0):
+            return symbol
+    return f"{metres_per_unit:g} m"
+
+
+def new_figure(width: float, height: float) -> Figure:
+    """A figure of ``width`` × ``height`` inches on the Agg canvas (no pyplot, no display)."""
+    return Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+
+
+def save_figure(fig: Figure, path: str | Path) -> None:
+    """Write ``fig`` to ``path`` atomically, in the format named by its suffix."""
+    target = Path(path)
+    fmt = target.suffix.lstrip(".").lower() or "png"
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise ScarletError(
+            f"{target}: cannot write a figure as {fmt!r}; use one of "
+            + ", ".join(f".{ext}" for ext in sorted(supported))
+        )
+    with atomic.atomic_path(target) as tmp:
+        fig.savefig(tmp, format=fmt, dpi=DPI, facecolor="white")
