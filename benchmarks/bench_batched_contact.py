@@ -155,7 +155,7 @@ class Aggregate1000:
         """Candidates of one cone, as the engine draws and aims them."""
         axis = uniform_direction(self.rng)
         rays = cap_directions(axis, aperture, n_rays, self.rng)
-        turns = np.concatenate([rotations("uniform", n_orientations, self.rng) for _ in rays])
+        turns = rotations("uniform", n_orientations, self.rng, groups=len(rays))
         paths = np.repeat(rays, n_orientations, axis=0)
         reach = 1.01 * (self.bound + self.body.shape.radius * self.scale)
         starts = reach * paths

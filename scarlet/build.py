@@ -252,9 +252,7 @@ class Grower:
             reach = float(np.linalg.norm(apex)) + self.bound_radius + particle_radius
             reach *= 1.01
             rays = cap_directions(axis, p.cone_aperture_deg, p.n_rays, self.rng)
-            turns = np.concatenate(
-                [rotations(p.orientation, p.n_orientations, self.rng) for _ in rays]
-            )
+            turns = rotations(p.orientation, p.n_orientations, self.rng, groups=len(rays))
             paths = np.repeat(rays, p.n_orientations, axis=0)
             starts = apex + reach * paths
             bound = SelectionBound(starts, paths, target)

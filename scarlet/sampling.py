@@ -43,15 +43,25 @@ def cap_directions(
     return dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
 
 
-def uniform_rotations(count: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` rotation matrices uniform on SO(3) (Shoemake's unit quaternions)."""
-    u1, u2, u3 = rng.random((3, count))
+def uniform_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
+    """``count`` rotation matrices uniform on SO(3) (Shoemake's unit quaternions).
+
+    With ``groups`` > 1, ``groups × count`` matrices (G·count, 3, 3): the same matrices,
+    from the same random numbers, as ``groups`` successive calls with ``count``.
+    """
+    u1, u2, u3 = _per_group(rng.random((groups, 3, count)))
     a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
     w = a * np.sin(2 * np.pi * u2)
     x = a * np.cos(2 * np.pi * u2)
     y = b * np.sin(2 * np.pi * u3)
     z = b * np.cos(2 * np.pi * u3)
     return quaternions_to_matrices(np.stack([w, x, y, z], axis=1))
+
+
+def _per_group(draws: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Random numbers drawn as (G, k, count) — group by group, each group's k rows in
+    turn — as k flat rows of G·count, group after group."""
+    return tuple(np.ascontiguousarray(draws[:, row]).reshape(-1) for row in range(draws.shape[1]))
 
 
 def quaternions_to_matrices(q: np.ndarray) -> np.ndarray:
@@ -67,39 +77,42 @@ def quaternions_to_matrices(q: np.ndarray) -> np.ndarray:
     )
 
 
-def paper_rotations(count: int, rng: np.random.Generator) -> np.ndarray:
+def paper_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
     """Rotations from the paper's Z–X–Z Euler angles, R = Rz(φ)·Rx(θ)·Rz(ψ).
 
     φ, ψ ~ U(0°, 360°) and θ ~ U(0°, 180°). This is *not* uniform on SO(3) (it
     over-samples orientations near θ = 0 and 180°); use it to reproduce the paper.
+    ``groups``: as in :func:`uniform_rotations`.
     """
-    phi, psi = rng.random((2, count)) * 2 * np.pi
-    theta = rng.random(count) * np.pi
+    phi, psi, theta = _per_group(rng.random((groups, 3, count)))
+    phi, psi, theta = phi * 2 * np.pi, psi * 2 * np.pi, theta * np.pi
     return _rz(phi) @ _rx(theta) @ _rz(psi)
 
 
 def _rz(angle: np.ndarray) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
-    zero, one = np.zeros_like(angle), np.ones_like(angle)
-    return np.stack(
-        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)],
-        axis=1,
-    )
+    out = np.zeros((len(angle), 3, 3))
+    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1] = c, -s, s, c
+    out[:, 2, 2] = 1.0
+    return out
 
 
 def _rx(angle: np.ndarray) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
-    zero, one = np.zeros_like(angle), np.ones_like(angle)
-    return np.stack(
-        [np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1), np.stack([zero, s, c], -1)],
-        axis=1,
-    )
+    out = np.zeros((len(angle), 3, 3))
+    out[:, 1, 1], out[:, 1, 2], out[:, 2, 1], out[:, 2, 2] = c, -s, s, c
+    out[:, 0, 0] = 1.0
+    return out
 
 
-def rotations(kind: str, count: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` orientations: ``"uniform"`` on SO(3) or the ``"paper"`` Z–X–Z sampling."""
+def rotations(kind: str, count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
+    """``count`` orientations: ``"uniform"`` on SO(3) or the ``"paper"`` Z–X–Z sampling.
+
+    ``groups``: ``groups × count`` of them in one call, the same as ``groups`` successive
+    calls (e.g. N_o orientations for each of the N_r rays of a cone).
+    """
     if kind == "uniform":
-        return uniform_rotations(count, rng)
+        return uniform_rotations(count, rng, groups)
     if kind == "paper":
-        return paper_rotations(count, rng)
+        return paper_rotations(count, rng, groups)
     raise ValueError(f"unknown orientation sampling {kind!r}")

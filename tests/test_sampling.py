@@ -63,3 +63,16 @@ def test_same_seed_same_draws():
     assert np.array_equal(a, b)
     with pytest.raises(ValueError):
         rotations("bogus", 1, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("kind", ["uniform", "paper"])
+def test_a_cone_of_orientations_in_one_call_is_the_ray_by_ray_draw(kind):
+    # The engine draws N_o orientations for each of N_r rays in one call: the same
+    # matrices, bit for bit, and the same stream after it, as N_r calls (same seeds ->
+    # same aggregates).
+    one_call, ray_by_ray = np.random.default_rng(11), np.random.default_rng(11)
+    batch = rotations(kind, 10, one_call, groups=30)
+    rays = np.concatenate([rotations(kind, 10, ray_by_ray) for _ in range(30)])
+    assert batch.shape == (300, 3, 3)
+    assert np.array_equal(batch, rays)
+    assert one_call.random() == ray_by_ray.random()
