@@ -3,7 +3,9 @@
 Grows 27Sk21 aggregates (``examples/27Sk21_loose.toml`` and ``27Sk21_tight.toml``) of N
 particles with each backend, every build in its own subprocess, and records per build:
 
-* placement time per particle (the placement loop alone, preprocessing cached first);
+* placement time per particle (the placement loop alone, preprocessing cached first),
+  as CPU time of the build process (which a machine shared with other jobs disturbs far
+  less than wall time) and as wall time;
 * export time (the backend's ``aggregate.stl`` and friends) and the output sizes;
 * peak resident memory after placement and after the export (``ru_maxrss`` of the build
   process).
@@ -77,14 +79,18 @@ def child(doc_path: Path, out_dir: Path) -> None:
     config = BuildConfig.from_dict(doc, EXAMPLES)
     grower = Grower(config)  # preprocessing (cached by the parent's warm-up)
     rss_ready = peak_rss_mb()
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     result = grower.run()
+    placement_cpu_s = time.process_time() - cpu
     placement_s = time.perf_counter() - started
+    n = max(result.metrics["n_particles"], 1)
     figures: dict[str, Any] = {
         "n_particles": result.metrics["n_particles"],
         "porosity": result.metrics["porosity"],
         "placement_s": placement_s,
-        "placement_per_particle_ms": 1e3 * placement_s / max(result.metrics["n_particles"], 1),
+        "placement_per_particle_ms": 1e3 * placement_s / n,
+        "placement_cpu_s": placement_cpu_s,
+        "placement_cpu_per_particle_ms": 1e3 * placement_cpu_s / n,
         "rss_before_placement_mb": rss_ready,
         "rss_placement_mb": peak_rss_mb(),
     }
@@ -138,7 +144,8 @@ def warm_up(setups: list[str], backends: list[str]) -> None:
 
 
 def flatness(points: list[dict[str, Any]]) -> dict[str, float]:
-    """Time per particle at the largest N over that at the smallest N, per series."""
+    """CPU time per particle at the largest N over that at the smallest N, per series
+    (wall time for points recorded without CPU time)."""
     out = {}
     for key in sorted({(p["setup"], p["backend"]) for p in points}):
         series = sorted(
@@ -146,9 +153,14 @@ def flatness(points: list[dict[str, Any]]) -> dict[str, float]:
             key=lambda p: p["n"],
         )
         if len(series) >= 2:
-            ratio = series[-1]["placement_per_particle_ms"] / series[0]["placement_per_particle_ms"]
+            ratio = _per_particle(series[-1]) / _per_particle(series[0])
             out[f"{key[0]}/{key[1]} N={series[-1]['n']} vs N={series[0]['n']}"] = ratio
     return out
+
+
+def _per_particle(point: dict[str, Any]) -> float:
+    """Placement milliseconds per particle: CPU time if recorded, else wall time."""
+    return point.get("placement_cpu_per_particle_ms", point["placement_per_particle_ms"])
 
 
 def plot(points: list[dict[str, Any]], path: Path) -> None:
@@ -162,7 +174,8 @@ def plot(points: list[dict[str, Any]], path: Path) -> None:
         )
         label = f"{key[1]}, {key[0]}"
         panels = (
-            (axes[0], "placement_per_particle_ms", "o-", label),
+            (axes[0], "placement_cpu_per_particle_ms", "o-", f"{label}: CPU"),
+            (axes[0], "placement_per_particle_ms", "s--", f"{label}: wall"),
             (axes[1], "export_s", "o-", label),
             (axes[2], "rss_placement_mb", "o-", f"{label}: placement"),
             (axes[2], "rss_export_mb", "s--", f"{label}: with export"),
