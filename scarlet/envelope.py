@@ -115,10 +115,10 @@ class HullTracker:
         centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
         radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max()))
         # Only a facet plane the bounding ball reaches can have a point beyond it.
-        near = np.flatnonzero(self._planes[:, :3] @ centre + self._planes[:, 3] > -radius)
+        near = np.flatnonzero(_heights(centre[None, :], self._planes)[0] > -radius)
         if not len(near):
             return points[:0], seen
-        beyond = points @ self._planes[near, :3].T + self._planes[near, 3] > self._tolerance
+        beyond = _heights(points, self._planes[near]) > self._tolerance
         seen[near] = beyond.any(axis=0)
         return points[beyond.any(axis=1)], seen
 
@@ -198,6 +198,18 @@ class HullTracker:
         self._planes = planes
         self.volume = float(hull.volume)
         return self.volume
+
+
+def _heights(points: np.ndarray, planes: np.ndarray) -> np.ndarray:
+    """Signed heights (P, F) of ``points`` (P, 3) above ``planes`` (F, 4: unit normal,
+    offset).
+
+    Element-wise products rather than a matrix product: for three coordinates, BLAS
+    costs more than it saves (several times the CPU time, and its threads contend on a
+    loaded machine), and the result does not depend on the BLAS build or thread count.
+    """
+    x, y, z = (points[:, k : k + 1] for k in range(3))
+    return x * planes[:, 0] + y * planes[:, 1] + z * planes[:, 2] + planes[:, 3]
 
 
 def _outward(points: np.ndarray, hull: ConvexHull) -> tuple[np.ndarray, np.ndarray]:
