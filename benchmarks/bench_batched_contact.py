@@ -3,8 +3,9 @@
 Measures, in one run, so that the ratios compare like with like on a loaded machine:
 
 1. EJ15 tight (``examples/EJ15_tight.toml``: Ω = 50°, N_r = 30, N_o = 10, 207
-   particles, pictures off), same seed, end to end after preprocessing: the sphere
-   backend (batched contact) against the exact backend (target: spheres ≥ 5× faster);
+   particles, pictures off), same seed, end to end after preprocessing and after a short
+   untimed build with each backend (the process's one-time costs): the sphere backend
+   (batched contact) against the exact backend (target: spheres ≥ 5× faster);
    with ``--loop`` also the sphere backend asking for one candidate at a time (the
    engine before batching), and whether it placed the same aggregate.
 2. Per-candidate contact cost against an aggregate of 1,000 bodies of 300 spheres, for
@@ -98,7 +99,19 @@ def end_to_end(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def warm_up() -> None:
+    """Pay this process's one-time costs (the compiled kernel's load, the imports of the
+    metrics) outside the clock, so that neither backend's time carries them: a short
+    EJ15 tight build (one ray, two orientations) with each backend."""
+    for backend in ("spheres", "exact"):
+        end_to_end(
+            "EJ15_tight",
+            {"placement.backend": backend, "placement.n_rays": 1, "placement.n_orientations": 2},
+        )
+
+
 def tight_versus_exact(with_loop: bool) -> dict[str, Any]:
+    warm_up()
     spheres = end_to_end("EJ15_tight", {"placement.backend": "spheres"})
     exact = end_to_end("EJ15_tight", {"placement.backend": "exact"})
     out = {
