@@ -2,12 +2,14 @@
 
 Measures, in one run, so that the ratios compare like with like on a loaded machine:
 
-1. EJ15 tight (``examples/EJ15_tight.toml``: Ω = 50°, N_r = 30, N_o = 10, 207
-   particles, pictures off), same seed, end to end after preprocessing and after a short
-   untimed build with each backend (the process's one-time costs): the sphere backend
-   (batched contact) against the exact backend (target: spheres ≥ 5× faster);
-   with ``--loop`` also the sphere backend asking for one candidate at a time (the
-   engine before batching), and whether it placed the same aggregate.
+1. EJ15 tight with 300 spheres per shape (``examples/recommended_EJ15_tight.toml``:
+   Ω = 50°, N_r = 30, N_o = 10, 207 particles, pictures off; the issue's setting: the
+   preset's ``EJ15_tight.toml`` packs 15 spheres per fine-ash particle), same seed, end
+   to end after preprocessing and after a short untimed build with each backend (the
+   process's one-time costs): the sphere backend (batched contact) against the exact
+   backend (target: spheres ≥ 5× faster); with ``--loop`` also the sphere backend asking
+   for one candidate at a time (the engine before batching), and whether it placed the
+   same aggregate.
 2. Per-candidate contact cost against an aggregate of 1,000 bodies of 300 spheres, for
    cones of 30 rays × 10 orientations aimed as the engine aims them (with the engine's
    candidate bound): the batched query, compiled and pure numpy, against one vectorised
@@ -73,6 +75,10 @@ def pure_numpy() -> Iterator[None]:
         batched.first_impacts = kernel
 
 
+#: The tight example timed: our settings, 300 spheres per shape.
+TIGHT = "recommended_EJ15_tight"
+
+
 def end_to_end(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
     """Placement time of one example (preprocessing done before the clock starts)."""
     config = load_config(EXAMPLES / f"{name}.toml", {"output.pictures": False, **overrides})
@@ -105,15 +111,15 @@ def warm_up() -> None:
     EJ15 tight build (one ray, two orientations) with each backend."""
     for backend in ("spheres", "exact"):
         end_to_end(
-            "EJ15_tight",
+            TIGHT,
             {"placement.backend": backend, "placement.n_rays": 1, "placement.n_orientations": 2},
         )
 
 
 def tight_versus_exact(with_loop: bool) -> dict[str, Any]:
     warm_up()
-    spheres = end_to_end("EJ15_tight", {"placement.backend": "spheres"})
-    exact = end_to_end("EJ15_tight", {"placement.backend": "exact"})
+    spheres = end_to_end(TIGHT, {"placement.backend": "spheres"})
+    exact = end_to_end(TIGHT, {"placement.backend": "exact"})
     out = {
         "spheres_s": spheres["seconds"],
         "exact_s": exact["seconds"],
@@ -137,7 +143,7 @@ def tight_versus_exact(with_loop: bool) -> dict[str, Any]:
     )
     if with_loop:
         with one_at_a_time():
-            loop = end_to_end("EJ15_tight", {"placement.backend": "spheres"})
+            loop = end_to_end(TIGHT, {"placement.backend": "spheres"})
         out["spheres_one_at_a_time_s"] = loop["seconds"]
         out["same_placements"] = loop["placements"] == spheres["placements"]
         print(
