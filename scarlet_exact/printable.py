@@ -19,11 +19,14 @@ feature f (mm):
 3. **Union** in spatial pieces of bounded size (:mod:`scarlet_exact.union`), with its
    memory estimated first; the particles first (the solid), then the necks (the bond
    volume is the difference).
-4. **Checks** as a slicer and a mesh checker see the file
+4. **Slivers** (triangles with an angle < 1° or an area < (f/20)², left where necks cut
+   particle faces) are collapsed away by :mod:`scarlet_exact.slivers` (no vertex moves
+   more than f / 10, every collapse re-checked for crossings); the few it cannot remove
+   are counted and noted.
+5. **Checks** as a slicer and a mesh checker see the file
    (:mod:`scarlet_exact.mesh_checks`): watertight, no pinch points, one body, no
-   self-intersection (an independent triangle–triangle test at the seams of the union);
-   sliver triangles (angle < 1° or area < (f/20)², where necks cut particle faces) are
-   counted and noted. Necks are coarse balls (80 faces) to keep such cuts few.
+   self-intersection (an independent triangle–triangle test over every face).
+   Necks are coarse balls (80 faces) to keep their cuts few.
 """
 
 from __future__ import annotations
@@ -47,11 +50,15 @@ from scarlet_exact import mesh_checks
 from scarlet_exact.necks import Neck, find_necks
 from scarlet_exact.print_files import can_write_3mf, write_3mf, write_stl
 from scarlet_exact.proximity import PlacedSurface, Surface
+from scarlet_exact.slivers import remove_slivers
 from scarlet_exact.union import check_memory, unite
 
 #: Surface tolerance of the simplification and clean-up, as a fraction of the minimum
 #: feature (also the sliver-area scale of the checks: area < (f / 20)²).
 TOLERANCE_FRACTION = 1.0 / 20.0
+#: Longest edge collapsed to remove a sliver, as a fraction of the minimum feature (the
+#: most a vertex moves; slivers by area have edges up to about 1.5 (f / 20)).
+COLLAPSE_FRACTION = 1.0 / 10.0
 #: Smallest angle of a printable triangle (degrees).
 MIN_ANGLE_DEG = 1.0
 #: Simplification tolerance levels per factor 2 (shared copies per shape).
@@ -240,22 +247,6 @@ def _extent(items: Sequence[_Item], hulls: Mapping[Any, np.ndarray]) -> tuple[fl
     return float((high - low).max()), low
 
 
-def _seam_faces(mesh: manifold3d.Mesh, faces: np.ndarray, n_vertices: int) -> np.ndarray:
-    """Faces touching a vertex shared by faces of different input solids (the seams of the
-    union, where crossings can be), from manifold3d's per-run provenance."""
-    runs = np.asarray(mesh.run_index, dtype=np.int64) // 3
-    run_of_face = np.repeat(np.arange(len(runs) - 1), np.diff(runs))
-    if len(run_of_face) != len(faces):  # faces changed after the union (float32 merge)
-        return np.arange(len(faces))
-    low = np.full(n_vertices, np.iinfo(np.int64).max)
-    high = np.full(n_vertices, -1)
-    corner_run = np.repeat(run_of_face, 3)
-    np.minimum.at(low, faces.reshape(-1), corner_run)
-    np.maximum.at(high, faces.reshape(-1), corner_run)
-    seam_vertex = low != high
-    return np.flatnonzero(seam_vertex[faces].any(axis=1))
-
-
 def _stats(values: np.ndarray) -> dict[str, float | int]:
     if len(values) == 0:
         return {"count": 0, "min": None, "median": None, "max": None}
@@ -365,19 +356,24 @@ def _write_and_check(
     low, high = model_vertices.min(axis=0), model_vertices.max(axis=0)
     scale = target.scale(float((high - low).max()))
     # One solid: the print file is the model file shifted to the origin and scaled.
-    print_vertices = (model_vertices - low) * scale
-    seams = _seam_faces(mesh, model_faces, len(model_vertices))
+    feature = target.min_feature_mm
+    with progress.task("removing slivers", total=1, unit="step") as bar:
+        print_vertices, model_faces = remove_slivers(
+            (model_vertices - low) * scale,
+            model_faces,
+            MIN_ANGLE_DEG,
+            (TOLERANCE_FRACTION * feature) ** 2,
+            COLLAPSE_FRACTION * feature,
+            1e-3 * feature * TOLERANCE_FRACTION,
+        )
+        bar.advance()
+    model_vertices = print_vertices / scale + low
     vertices, faces, merged = mesh_checks.stl_surface(print_vertices, model_faces)
     bad_edges, pinches = mesh_checks.surface_defects(faces, len(vertices), merged)
-    if len(faces) != len(model_faces):
-        seams = None  # rounding changed the faces: test every face
-    feature = target.min_feature_mm
     slivers = mesh_checks.sliver_faces(
         vertices, faces, MIN_ANGLE_DEG, (TOLERANCE_FRACTION * feature) ** 2
     )
-    crossing = mesh_checks.self_intersections(
-        vertices, faces, 1e-3 * feature * TOLERANCE_FRACTION, seams
-    )
+    crossing = mesh_checks.self_intersections(vertices, faces, 1e-3 * feature * TOLERANCE_FRACTION)
     bodies = union.decompose()
     volume = float(union.volume())
     reasons = _reasons(len(bodies), bond, bad_edges, pinches, len(crossing), volume)
@@ -385,8 +381,8 @@ def _write_and_check(
     if len(slivers):
         notes.append(
             f"{len(slivers)} sliver triangles (an angle under {MIN_ANGLE_DEG:g}° or an area "
-            f"under ({TOLERANCE_FRACTION * feature:g} mm)²) where necks meet particle faces; "
-            "slicers accept them, strict mesh checkers re-orient them"
+            f"under ({TOLERANCE_FRACTION * feature:g} mm)²) left where necks meet particle "
+            "faces (no collapse could remove them); slicers accept them"
         )
     out_dir.mkdir(parents=True, exist_ok=True)
     header = f"scarlet aggregate, model units, {len(faces)} triangles"

@@ -15,7 +15,12 @@ from scarlet.meshes import placed_meshes
 from scarlet.print_target import PrintTarget
 from scarlet.shapes import load_shape
 from scarlet_exact.backend import ExactBackend
-from scarlet_exact.mesh_checks import self_intersections, stl_surface, surface_defects
+from scarlet_exact.mesh_checks import (
+    self_intersections,
+    sliver_faces,
+    stl_surface,
+    surface_defects,
+)
 from scarlet_exact.printable import export_aggregate, export_printable, overlap_volume
 
 
@@ -75,6 +80,8 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     assert "millimetres" in header and f"{scale:.6g} mm per model unit" in header
     vertices, faces, _ = stl_surface(stl.vertices, stl.faces)
     assert len(self_intersections(vertices, faces, 1e-6)) == 0
+    sliver_area = (target.min_feature_mm / 20) ** 2
+    assert len(sliver_faces(vertices, faces, 1.0, sliver_area)) == report.slivers
     try:
         import pymeshlab
     except ImportError:
@@ -104,6 +111,8 @@ def test_coated_aggregate_prints_as_one_watertight_body(coated, tmp_path) -> Non
     facts = report.print
     assert facts["mass_g"] == pytest.approx(facts["volume_mm3"] * 1e-3 * 1.24, rel=1e-9)
     assert facts["too_small"]["count"] == 0
+    # Neck seams left 5,658 slivers (4 % of the faces) before the collapse pass.
+    assert report.slivers <= 0.002 * report.n_triangles
 
 
 def test_print_disabled_writes_only_the_model_file(touching_pair, tmp_path) -> None:
