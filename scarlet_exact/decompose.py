@@ -6,7 +6,7 @@ threshold). Each part is then replaced by its own convex hull, wound outward. A 
 shape skips CoACD: its single part is the shape's hull, which is the mesh itself.
 
 CoACD's preprocessing (a voxel remesh meant for open or self-intersecting input) is
-always off: every :class:`~scarlet.shapes.Shape` is already a closed volume, and the
+always off: every :class:`~scarlet.shapes.shape.Shape` is already a closed volume, and the
 remesh inflates it by about 4 %.
 """
 

@@ -500,7 +500,7 @@ def export_printable(
     Parameters
     ----------
     meshes
-        Closed meshes in world position (e.g. :func:`scarlet.meshes.placed_meshes`).
+        Closed meshes in world position (e.g. :func:`scarlet.shapes.placed_meshes.placed_meshes`).
     out_dir
         Folder for ``aggregate.stl`` and the print files (written atomically).
     bond
