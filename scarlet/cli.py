@@ -3,13 +3,16 @@
 ``scarlet build``, ``scarlet inspect``, ``scarlet evaluate``, ``scarlet export``,
 ``scarlet backends`` and ``scarlet examples``. A user error prints one line,
 ``scarlet: error: ...``, and exits with status 2; an interrupted build exits with 130
-after saving its checkpoint.
+after saving its checkpoint. Output piped into a reader that stops early
+(``scarlet backends | head -1``) ends the command quietly with status 141, as a program
+ended by SIGPIPE.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 import tomllib
@@ -363,6 +366,15 @@ def _terminate(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+def _discard_stdout() -> None:
+    """Point standard output at the null device after its reader has gone, so that
+    Python's flush at exit does not raise BrokenPipeError again (the recipe of the
+    Python documentation, "Note on SIGPIPE")."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``scarlet`` command; returns the exit status."""
     from scarlet import progress
@@ -373,7 +385,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     # worker processes); the other long commands show a bar per phase on stderr.
     progress.enable(args.command in _WITH_PROGRESS and not getattr(args, "no_progress", False))
     try:
-        return int(args.run(args))
+        status = int(args.run(args))
+        # Output to a pipe is buffered: flush here, so that a closed pipe is caught below.
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        _discard_stdout()
+        return 128 + signal.SIGPIPE
     except ScarletError as exc:
         print(f"scarlet: error: {exc}", file=sys.stderr)
         return 2

@@ -50,6 +50,21 @@ def scarlet(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     )  # fmt: skip
 
 
+def test_output_into_a_closed_pipe_ends_quietly():
+    # `scarlet backends | head -1`: the reader has gone before scarlet writes.
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "scarlet", "backends"],
+            stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=120,
+        )  # fmt: skip
+    finally:
+        os.close(write_end)
+    assert "Traceback" not in done.stderr and "BrokenPipeError" not in done.stderr, done.stderr
+    assert done.returncode == 128 + signal.SIGPIPE
+
+
 def test_build_with_flags_overrides_the_file(tmp_path):
     config = tmp_path / "build.toml"
     config.write_text(SMALL.format(values=[2.0, 3.0] * 4))
