@@ -344,3 +344,20 @@ def test_compare_on_a_dask_cluster_gives_the_local_results(tmp_path):
     assert (remote / "results.csv").read_text() == (local / "results.csv").read_text()
     with pytest.raises(ScarletError, match="--workers sets the size of the local cluster"):
         run_compare_command(parser.parse_args([*argv, "--workers", "2", "--scheduler", address]))
+
+
+# ----------------------------------------------------------------------- figures
+def test_report_figures_are_written_by_the_engine_at_its_dpi(tmp_path):
+    from PIL import Image
+
+    from scarlet.plotting.figure import DPI
+    from validation.figures import fe_maps, scatter
+
+    scatter({"a": ([0.1, 0.5], [0.2, 0.4])}, tmp_path / "scatter.png", "x", "y", "t")
+    fe_maps({"p": np.eye(2)}, [0.5, 1.0], [0.5, 1.0], tmp_path / "fe.png", "φ")
+    with Image.open(tmp_path / "scatter.png") as image:
+        assert image.size == (round(6.0 * DPI), round(5.4 * DPI))
+    with Image.open(tmp_path / "fe.png") as image:
+        assert image.size == (round((3.4 + 1.0) * DPI), round((3.1 + 0.6) * DPI))
+    with pytest.raises(ScarletError, match="cannot write a figure"):
+        scatter({"a": ([0.1], [0.2])}, tmp_path / "scatter.nope", "x", "y")

@@ -1,8 +1,8 @@
 """Figures of the validation report that :mod:`scarlet.plotting` does not draw.
 
 A scatter of one quantity against another (same aggregate, two envelopes) and maps on the
-flatness–elongation plane. Both use matplotlib's object-oriented API on the Agg canvas
-and are written atomically.
+flatness–elongation plane. Both are created and written by the engine's
+:mod:`scarlet.plotting.figure` (Agg canvas, its DPI, atomic writes).
 """
 
 from __future__ import annotations
@@ -11,16 +11,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from scarlet import atomic
-
-DPI = 150
-
-
-def _save(fig: Figure, path: str | Path) -> None:
-    with atomic.atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=DPI, format="png")
+from scarlet.plotting.figure import new_figure, save_figure
 
 
 def scatter(
@@ -46,7 +38,7 @@ def scatter(
     """
     from matplotlib import colormaps
 
-    fig = Figure(figsize=(6.0, 5.4), dpi=DPI, layout="constrained")
+    fig = new_figure(6.0, 5.4)
     ax = fig.subplots()
     colours = colormaps["tab10"]
     low, high = np.inf, -np.inf
@@ -65,7 +57,7 @@ def scatter(
     ax.legend(fontsize=7)
     if title:
         ax.set_title(title)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def fe_maps(
@@ -100,7 +92,7 @@ def fe_maps(
     panels = list(maps.items())
     n_rows = -(-len(panels) // columns)
     n_cols = min(columns, len(panels))
-    fig = Figure(figsize=(3.4 * n_cols + 1.0, 3.1 * n_rows + 0.6), dpi=DPI, layout="constrained")
+    fig = new_figure(3.4 * n_cols + 1.0, 3.1 * n_rows + 0.6)
     axes = np.atleast_1d(fig.subplots(n_rows, n_cols, squeeze=False)).ravel()
     values = np.concatenate([np.asarray(m, dtype=float).ravel() for _, m in panels])
     finite = values[np.isfinite(values)]
@@ -145,4 +137,4 @@ def fe_maps(
         fig.colorbar(image, ax=axes[: len(panels)].tolist(), label=colour_label, shrink=0.8)
     if title:
         fig.suptitle(title)
-    _save(fig, path)
+    save_figure(fig, path)
