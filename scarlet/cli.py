@@ -221,6 +221,13 @@ def _folder_of(path: Path) -> Path:
 
 
 # --------------------------------------------------------------------------- export
+#: ``[print]`` fields that ``scarlet export`` takes as flags: field -> (dest, flag).
+_PRINT_FLAGS = {
+    "size_mm": ("print_size", "--print-size"),
+    "min_feature_mm": ("min_feature", "--min-feature"),
+}
+
+
 def _configure_export(p: argparse.ArgumentParser) -> None:
     p.add_argument("folder", type=Path, help="a saved output folder")
     p.add_argument(
@@ -230,14 +237,15 @@ def _configure_export(p: argparse.ArgumentParser) -> None:
         "--out", type=Path, help="folder for the exported files (default: FOLDER/export-BACKEND)"
     )
     add_backend_flags(p, "export")
-    p.add_argument(
-        "--print-size", type=float, metavar="MM",
-        help="longest side of the print in mm ([print] size_mm, default 50)",
-    )  # fmt: skip
-    p.add_argument(
-        "--min-feature", type=float, metavar="MM",
-        help="printer's smallest feature in mm ([print] min_feature_mm: 0.4 FDM, 0.1 resin)",
-    )  # fmt: skip
+    from scarlet.config.build_config import PRINT
+
+    for field, (dest, flag) in _PRINT_FLAGS.items():
+        option = PRINT[field]
+        p.add_argument(
+            flag, dest=dest, type=float, metavar="MM",
+            help=f"[print] {field}: {option.doc} (default: the saved value, else "
+            f"{option.default:g})".replace("%", "%%"),
+        )  # fmt: skip
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="backend option")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -252,7 +260,7 @@ def _run_export(args: argparse.Namespace) -> int:
             raise ScarletError(f"{dotted} is an option of the {backend} backend, not of "
                                f"--backend {args.backend}")  # fmt: skip
         options[option] = value
-    settings = {"size_mm": args.print_size, "min_feature_mm": args.min_feature}
+    settings = {field: getattr(args, dest) for field, (dest, _) in _PRINT_FLAGS.items()}
     out = args.out or args.folder / f"export-{args.backend}"
     report = export_folder(
         args.folder,
@@ -260,6 +268,7 @@ def _run_export(args: argparse.Namespace) -> int:
         options,
         out,
         {key: value for key, value in settings.items() if value is not None},
+        {field: flag for field, (_, flag) in _PRINT_FLAGS.items()},
     )
     from scarlet.output.folder_state import read_metrics
     from scarlet.report_text import unit_of, with_units

@@ -13,11 +13,11 @@ from typing import Any
 from scarlet import atomic
 from scarlet.backend.registry import available_backends, get_backend
 from scarlet.config import shape_options
+from scarlet.config.build_config import print_target
 from scarlet.envelope import EnvelopePoints
 from scarlet.json_files import read_json
 from scarlet.metrics import evaluate
 from scarlet.placements import Aggregate, ShapeSpec
-from scarlet.print_target import PrintTarget
 from scarlet.shapes.shape import Shape, load_shape
 
 
@@ -83,16 +83,22 @@ def export_folder(
     options: Mapping[str, Any],
     out_dir: str | Path,
     print_settings: Mapping[str, Any] | None = None,
+    print_labels: Mapping[str, str] | None = None,
 ) -> dict[str, Any]:
     """Run ``backend``'s export on a saved aggregate, writing into ``out_dir``.
 
     For example the exact backend's printable STL of an aggregate grown by the sphere
     backend. ``print_settings`` override fields of the saved ``[print]`` table (e.g.
-    ``{"size_mm": 80}``). The report is also written to ``out_dir/export.json``.
+    ``{"size_mm": 80}``); the result is checked by the ``[print]`` option table, whose
+    messages name an overriding field by ``print_labels`` (e.g. ``{"size_mm":
+    "--print-size"}``) and a saved one as ``[print] FIELD``. The report is also written
+    to ``out_dir/export.json``.
     """
     aggregate, config, shapes = load_saved(folder)
     saved_print = config.get("print") if isinstance(config.get("print"), dict) else {}
-    target = PrintTarget(**{**saved_print, **(print_settings or {})})
+    overrides = dict(print_settings or {})
+    labels = {k: v for k, v in (print_labels or {}).items() if k in overrides}
+    target = print_target({**saved_print, **overrides}, labels)
     cls = get_backend(backend)
     saved_options = config.get(backend, {}) if isinstance(config.get(backend), dict) else {}
     # A folder saved by an older version may hold options since retired: ignore those.

@@ -5,6 +5,10 @@ engine-level and backend-neutral; :meth:`scarlet.backend.interface.Backend.expor
 A backend that writes a print file scales the aggregate so that the longest side of its
 bounding box (what a slicer shows) is ``size_mm`` millimetres, and makes every feature
 that holds the print together (the necks at contacts) at least ``min_feature_mm`` wide.
+
+The values are checked in one place, the ``[print]`` option table
+(:data:`scarlet.config.build_config.PRINT`): build a target from user input with
+:func:`scarlet.config.build_config.print_target`, which names the bad field (or flag).
 """
 
 from __future__ import annotations
@@ -43,21 +47,6 @@ class PrintTarget:
     min_feature_mm: float = FDM_MIN_FEATURE_MM
     enabled: bool = True
     density: float = PLA_DENSITY
-
-    def __post_init__(self) -> None:
-        checks = [
-            ("size_mm", self.size_mm, "the print's longest side in millimetres"),
-            ("min_feature_mm", self.min_feature_mm, "the printer's smallest feature in mm"),
-            ("density", self.density, "the print material's density in kg/m³"),
-        ]
-        for key, value, meaning in checks:
-            if not value > 0:
-                raise ConfigError(f"[print] {key} = {value!r}: must be positive ({meaning})")
-        if not self.min_feature_mm < self.size_mm:
-            raise ConfigError(
-                f"[print] min_feature_mm = {self.min_feature_mm}: must be smaller than "
-                f"size_mm = {self.size_mm}"
-            )
 
     def scale(self, extent: float) -> float:
         """Millimetres per model unit for an aggregate whose longest side is ``extent``."""

@@ -65,6 +65,23 @@ def test_output_into_a_closed_pipe_ends_quietly():
     assert done.returncode == 128 + signal.SIGPIPE
 
 
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--print-size", "0"], "--print-size = 0.0: must be positive"),
+        (["--print-size", "10", "--min-feature", "12"],
+         "--min-feature = 12.0: must be smaller than --print-size = 10.0"),
+        (["--min-feature", "80"], "--min-feature = 80.0: must be smaller than [print] size_mm"),
+    ],
+)  # fmt: skip
+def test_export_print_flags_are_checked_with_clear_errors(tmp_path, capsys, flags, message):
+    folder = Path(__file__).parent / "data" / "output-0.1.0"
+    status = main(["export", str(folder), "--out", str(tmp_path / "x"), *flags])
+    assert status == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
 def test_build_with_flags_overrides_the_file(tmp_path):
     config = tmp_path / "build.toml"
     config.write_text(SMALL.format(values=[2.0, 3.0] * 4))

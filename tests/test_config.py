@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scarlet.config.build_config import apply_overrides, load_config
+from scarlet.config.build_config import PRINT, apply_overrides, load_config, print_target
 from scarlet.errors import BackendError, ConfigError
 from scarlet.growth.arrival_plan import plan_arrivals, read_size_table
 from scarlet.print_target import PrintTarget
@@ -184,3 +184,32 @@ def test_print_table_defaults_and_checks(tmp_path):
     ]:
         with pytest.raises(ConfigError, match=rf"\[print\].*{field}"):
             load_config(write(tmp_path, BASE + f"\n[print]\n{bad}\n"))
+
+
+def test_print_values_are_checked_by_the_option_table_alone():
+    # One place validates [print]: the option table (fields and the rule across them);
+    # PrintTarget itself is plain data.
+    assert PRINT.resolve({"size_mm": 80}) == {**PRINT.defaults(), "size_mm": 80.0}
+    rule = r"\[print\] min_feature_mm = 60.0: must be smaller than \[print\] size_mm = 50.0"
+    with pytest.raises(ConfigError, match=rule):
+        PRINT.resolve({"min_feature_mm": 60})
+    assert PrintTarget(size_mm=-1.0).size_mm == -1.0
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ({"size_mm": -1}, r"^--print-size = -1.0: must be positive \(the print's longest side"),
+        ({"min_feature_mm": 0}, r"^--min-feature = 0.0: must be positive"),
+        ({"size_mm": "big"}, r"^--print-size = 'big': expected float"),
+        # One value from a flag, the other from the saved [print] table.
+        ({"min_feature_mm": 60.0}, r"^--min-feature = 60.0: .* than \[print\] size_mm = 50.0"),
+    ],
+)
+def test_print_target_names_the_flag_a_bad_value_came_from(table, message):
+    labels = {k: v for k, v in FLAGS.items() if k in table}
+    with pytest.raises(ConfigError, match=message):
+        print_target(table, labels)
+
+
+FLAGS = {"size_mm": "--print-size", "min_feature_mm": "--min-feature"}

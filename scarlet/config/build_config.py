@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import MISSING, asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -204,7 +204,7 @@ class BuildConfig:
         placement = _placement_config(_section(doc, "placement"))
         material = _material_config(_section(doc, "material"))
         output = _output_config(_section(doc, "output"))
-        print_target = _print_config(_section(doc, "print"))
+        target = print_target(_section(doc, "print"))
 
         backend_cls = get_backend(placement.backend)
         known_tables = {
@@ -228,7 +228,7 @@ class BuildConfig:
                 f"or a backend name ({', '.join(installed)})"
             )
         config = cls(core, tuple(coating), sizes, placement, material, output, options, base,
-                     preset, print_target)  # fmt: skip
+                     preset, target)  # fmt: skip
         config.shape_options()  # one shape, one set of per-shape options
         return config
 
@@ -419,6 +419,20 @@ OUTPUT = OptionTable(
     ),
     "What to write besides the standard files.",
 )  # fmt: skip
+
+
+def _feature_below_size(fields: Mapping[str, Any], name: Callable[[str], str]) -> str | None:
+    """``[print]``: the smallest feature must be smaller than the print itself."""
+    if "min_feature_mm" not in fields or "size_mm" not in fields:
+        return None
+    if fields["min_feature_mm"] < fields["size_mm"]:
+        return None
+    return (
+        f"{name('min_feature_mm')} = {fields['min_feature_mm']}: must be smaller than "
+        f"{name('size_mm')} = {fields['size_mm']}"
+    )
+
+
 PRINT = OptionTable(
     "[print]",
     (
@@ -435,6 +449,7 @@ PRINT = OptionTable(
                   low_open=True, rule="must be positive (the print material's density)"),
     ),
     "The physical print of an aggregate (backends that write a print file follow it).",
+    rules=(_feature_below_size,),
 )  # fmt: skip
 #: Every config table, in documentation order.
 TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT, PRINT)
@@ -477,8 +492,23 @@ def _output_config(table: dict[str, Any]) -> OutputConfig:
     return OutputConfig(**OUTPUT.resolve(table))
 
 
-def _print_config(table: dict[str, Any]) -> PrintTarget:
-    return PrintTarget(**PRINT.resolve(table))
+def print_target(table: Mapping[str, Any], labels: Mapping[str, str] | None = None) -> PrintTarget:
+    """The print target of a ``[print]`` table, checked against :data:`PRINT`.
+
+    Parameters
+    ----------
+    table
+        The ``[print]`` fields (absent ones take their defaults).
+    labels
+        How error messages name fields whose values came from elsewhere, e.g.
+        ``{"size_mm": "--print-size"}`` for command-line flags.
+
+    Raises
+    ------
+    ConfigError
+        Naming the field (or its label) for an unknown field or a bad value.
+    """
+    return PrintTarget(**PRINT.resolve(table, labels=labels))
 
 
 def read_document(path: str | Path) -> dict[str, Any]:

@@ -31,6 +31,10 @@ class _Required:
 #: Default of an option without a default (the table must give it).
 REQUIRED: Any = _Required()
 
+#: A check across the fields of a table: (resolved fields, how a message names a field)
+#: → an error message, or ``None`` when the fields are consistent.
+TableRule = Callable[[Mapping[str, Any], Callable[[str], str]], str | None]
+
 _KIND_NAMES = {bool: "bool", int: "int", float: "float", str: "str", list: "list"}
 
 
@@ -187,12 +191,17 @@ class OptionTable:
     noun
         ``"field"`` (config tables: an unknown key is listed with the known ones),
         ``"option"`` (backends) or ``"parameter"`` (built-in shapes).
+    rules
+        Checks across fields, run by :meth:`resolve` after the field checks: each takes
+        the resolved fields and how to name a field in a message, and returns an error
+        message or ``None``.
     """
 
     title: str
     options: tuple[Option, ...]
     doc: str = ""
     noun: str = "field"
+    rules: tuple[TableRule, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         names = [o.name for o in self.options]
@@ -224,13 +233,20 @@ class OptionTable:
         """Every field with a default, by name."""
         return {o.name: o.default for o in self.options if not o.required}
 
-    def where(self, name: str) -> str:
-        """How a message names one field."""
+    def where(self, name: str, labels: Mapping[str, str] | None = None) -> str:
+        """How a message names one field (``labels[name]`` when given, e.g. a flag)."""
+        if labels and name in labels:
+            return labels[name]
         if self.noun == "parameter":
             return f"{self.title}: parameter {name!r}"
         return f"{self.title} {name}"
 
-    def resolve(self, table: Mapping[str, Any], fill: bool = True) -> dict[str, Any]:
+    def resolve(
+        self,
+        table: Mapping[str, Any],
+        fill: bool = True,
+        labels: Mapping[str, str] | None = None,
+    ) -> dict[str, Any]:
         """Check a table against the declarations.
 
         Parameters
@@ -239,6 +255,9 @@ class OptionTable:
             The user's fields.
         fill
             Add the defaults of absent fields (``False``: return only the given ones).
+        labels
+            How messages name some fields instead of ``[table] field``, for values that
+            came from elsewhere (e.g. ``{"size_mm": "--print-size"}``).
 
         Raises
         ------
@@ -252,7 +271,8 @@ class OptionTable:
         resolved = {}
         for option in self.options:
             if option.name in table:
-                resolved[option.name] = option.check(table[option.name], self.where(option.name))
+                where = self.where(option.name, labels)
+                resolved[option.name] = option.check(table[option.name], where)
             elif option.required:
                 accepted = option.bounds_text()
                 raise ConfigError(
@@ -261,6 +281,10 @@ class OptionTable:
                 )
             elif fill:
                 resolved[option.name] = option.default
+        for rule in self.rules:
+            message = rule(resolved, lambda name: self.where(name, labels))
+            if message is not None:
+                raise ConfigError(message)
         return resolved
 
     def _unknown_message(self, unknown: list[str]) -> str:
