@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial.transform import Rotation
 
 import scarlet.shapes.placed_meshes
 from scarlet.errors import ConfigError
@@ -18,8 +19,7 @@ def grid():
     rng = np.random.default_rng(5)
     placements = []
     for k, centre in enumerate(np.stack(np.meshgrid(*[np.arange(3)] * 3), -1).reshape(-1, 3)):
-        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        rotation = q * np.sign(np.linalg.det(q))
+        rotation = Rotation.random(random_state=rng).as_matrix()
         placements.append(Placement(shape.spec, 1.0 + 0.1 * k, rotation, 80.0 * centre))
     return Aggregate(placements[0], placements[1:]), {shape.spec: shape}
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import trimesh
 from matplotlib.figure import Figure
+from scipy.spatial.transform import Rotation
 
 from scarlet.errors import ScarletError
 from scarlet.placements import Aggregate, Placement, ShapeSpec
@@ -230,9 +231,7 @@ def ellipsoid_aggregate(n: int = 12) -> tuple[Aggregate, dict]:
     for k in range(n):
         direction = rng.normal(size=3)
         direction /= np.linalg.norm(direction)
-        q, r = np.linalg.qr(rng.normal(size=(3, 3)))
-        rotation = q * np.sign(np.diag(r))
-        rotation *= np.sign(np.linalg.det(rotation))
+        rotation = Rotation.random(random_state=rng).as_matrix()
         scale = 0.1 * 2.0 ** (k % 3)
         particles.append(Placement(coat_spec, scale, rotation, 0.75 * direction))
     aggregate = Aggregate(Placement(core_spec, 1.0, np.eye(3), np.zeros(3)), particles)

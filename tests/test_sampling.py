@@ -57,6 +57,26 @@ def test_paper_rotations_are_rotations_but_not_uniform():
     assert abs((cos_theta**2).mean() - 0.5) < 0.02
 
 
+def test_paper_rotations_are_the_explicit_z_x_z_product():
+    # The angles are drawn as before (φ, ψ, θ per group); scipy's intrinsic "ZXZ" must
+    # give R = Rz(φ)·Rx(θ)·Rz(ψ), written out here element by element.
+    count = 50
+    draws = np.random.default_rng(4).random((3, count))
+    phi, psi, theta = draws[0] * 2 * np.pi, draws[1] * 2 * np.pi, draws[2] * np.pi
+    expected = _rz(phi) @ _rx(theta) @ _rz(psi)
+    assert np.allclose(paper_rotations(count, np.random.default_rng(4)), expected, atol=1e-14)
+
+
+def _rz(angle: np.ndarray) -> np.ndarray:
+    c, s, zero, one = np.cos(angle), np.sin(angle), np.zeros_like(angle), np.ones_like(angle)
+    return np.stack([[c, -s, zero], [s, c, zero], [zero, zero, one]]).transpose(2, 0, 1)
+
+
+def _rx(angle: np.ndarray) -> np.ndarray:
+    c, s, zero, one = np.cos(angle), np.sin(angle), np.zeros_like(angle), np.ones_like(angle)
+    return np.stack([[one, zero, zero], [zero, c, -s], [zero, s, c]]).transpose(2, 0, 1)
+
+
 def test_same_seed_same_draws():
     a = rotations("uniform", 5, np.random.default_rng(7))
     b = rotations("uniform", 5, np.random.default_rng(7))

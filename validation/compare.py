@@ -11,7 +11,9 @@ its real-aggregate case is made of the same studies (:func:`study_specs`,
 The reference is the exact backend with the mesh envelope (exact geometry). A backend ×
 envelope agrees with it when the difference of the mean porosities is within the
 tolerance: by default twice the standard error of that difference over the repetitions
-(the difference cannot be told from seed-to-seed scatter), or a fixed tolerance.
+(the difference cannot be told from seed-to-seed scatter), each backend's standard
+deviation being that of its runs or, where the caller recorded one (the validation's real
+aggregates), the seed-to-seed σ measured over many seeds; or a fixed tolerance.
 """
 
 from __future__ import annotations
@@ -100,13 +102,26 @@ def study_specs(
     return specs
 
 
-def _difference_tolerance(a: Sequence[float], b: Sequence[float]) -> float:
-    """Twice the standard error of mean(a) − mean(b) (∞ with fewer than 2 of either)."""
-    if len(a) < 2 or len(b) < 2:
-        return math.inf
-    _, sa = mean_std(a)
-    _, sb = mean_std(b)
-    return 2.0 * math.sqrt(sa * sa / len(a) + sb * sb / len(b))
+def _difference_tolerance(
+    a: Sequence[float],
+    b: Sequence[float],
+    sigma_a: float | None = None,
+    sigma_b: float | None = None,
+) -> float:
+    """Twice the standard error of mean(a) − mean(b).
+
+    Each side's seed-to-seed standard deviation is ``sigma_a`` / ``sigma_b`` when given
+    (measured over many seeds), else the standard deviation of its values; ∞ when a side
+    has no values, or fewer than 2 and no given σ.
+    """
+
+    def variance_of_mean(values: Sequence[float], sigma: float | None) -> float:
+        if not values or (sigma is None and len(values) < 2):
+            return math.inf
+        std = sigma if sigma is not None else mean_std(values)[1]
+        return std * std / len(values)
+
+    return 2.0 * math.sqrt(variance_of_mean(a, sigma_a) + variance_of_mean(b, sigma_b))
 
 
 def summarise(
@@ -114,6 +129,7 @@ def summarise(
     records: Sequence[RunRecord],
     tolerance: float | None = None,
     envelopes: Sequence[str] = ("mesh", "spheres"),
+    scatter: Mapping[str, float] | None = None,
 ) -> tuple[list[Row], str]:
     """Porosity rows against the reference and a table of mean ± std for one study.
 
@@ -128,6 +144,9 @@ def summarise(
         standard error over the repetitions.
     envelopes
         Envelope labels to report.
+    scatter
+        Seed-to-seed standard deviation of the porosity by backend, measured over many
+        seeds, for the default tolerance (a backend not in it: the σ of its runs).
     """
     by_setting: dict[tuple[str, str], list[RunRecord]] = {}
     for record in records:
@@ -162,7 +181,14 @@ def summarise(
             )
             if (backend, setting) == reference_key and envelope == REFERENCE_ENVELOPE:
                 continue
-            bound = tolerance if tolerance is not None else _difference_tolerance(values, reference)
+            sigmas = scatter or {}
+            bound = (
+                tolerance
+                if tolerance is not None
+                else _difference_tolerance(
+                    values, reference, sigmas.get(backend), sigmas.get(reference_key[0])
+                )
+            )
             rows.append(
                 Row(
                     f"{label}: porosity",
@@ -232,6 +258,7 @@ def study_from_records(
     out_dir: str | Path,
     figure_name: str,
     tolerance: float | None = None,
+    scatter: Mapping[str, float] | None = None,
 ) -> Study:
     """Rows, table and porosity band plot of one study's finished runs.
 
@@ -245,12 +272,12 @@ def study_from_records(
         Report folder the figure is written to.
     figure_name
         File name of the porosity band plot.
-    tolerance
+    tolerance, scatter
         See :func:`summarise`.
     """
     from scarlet.plotting.charts import plot_bands
 
-    rows, table = summarise(label, records, tolerance)
+    rows, table = summarise(label, records, tolerance, scatter=scatter)
     study = Study(label, list(records), rows, table)
     curves = band_curves(records, ("mesh",))
     curves.update(

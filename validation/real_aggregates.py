@@ -29,6 +29,18 @@ TITLE = "Real aggregates"
 #: porosity: ``None`` for twice the standard error of the difference over the seeds.
 POROSITY_TOLERANCE = None
 
+#: Seed-to-seed standard deviation of the porosity (mesh envelope) by configuration and
+#: backend, measured over many seeds: the standard error of a mean of a few seeds uses
+#: it instead of the σ of those few (the σ of 2 values is below a third of the true σ
+#: one time in four). Configurations not listed use the σ of their own runs. Measured
+#: on :func:`configuration` of the label, seeds 1–16 (sphere backend, each of the 0.2
+#: and 0.3 orientation streams: σ 0.0138 and 0.0157, pooled 0.0148 over 32 builds) and
+#: 1–10 (exact backend, 0.0129; spheres envelope 0.0130 — the envelope shifts each
+#: aggregate's porosity by a nearly constant amount, so one σ serves both envelopes).
+SEED_SCATTER: dict[str, dict[str, float]] = {
+    "EJ15 loose, random order, ellipsoids": {"spheres": 0.0148, "exact": 0.0129},
+}
+
 
 def configuration(ctx: Context, name: str, setup: str, order: str, shapes: str) -> dict[str, Any]:
     """The config document of one real-aggregate configuration."""
@@ -76,7 +88,9 @@ def run(ctx: Context) -> Section:
     records = ctx.run(specs, TITLE)
     for label, figure, _ in studies:
         runs = [r for r in records if r.group == label]
-        study = study_from_records(label, runs, ctx.out, figure, POROSITY_TOLERANCE)
+        study = study_from_records(
+            label, runs, ctx.out, figure, POROSITY_TOLERANCE, SEED_SCATTER.get(label)
+        )
         section.rows += study.rows
         section.tables.append(study.table)
         section.figures += study.figures
@@ -84,12 +98,27 @@ def run(ctx: Context) -> Section:
         f"\n\n{p.real_repetitions} seeds per backend. Expected value: the exact backend's "
         "mean porosity (mesh envelope). Each porosity row is a comparison: the backend "
         "*agrees* with exact geometry when its mean differs by at most twice the standard "
-        "error of the difference (the seed-to-seed scatter), and *differs* otherwise — a "
-        "finding about the method, not a failure of the software."
+        "error of the difference, 2·√(σ_b²/n_b + σ_exact²/n_exact) (the difference cannot "
+        "be told from the seed-to-seed scatter), and *differs* otherwise — a finding about "
+        "the method, not a failure of the software. σ is each backend's seed-to-seed "
+        "standard deviation of the porosity: measured over many seeds where recorded ("
+        + _recorded_text()
+        + "), else the standard deviation of this run's seeds. With few seeds a "
+        "comparison has little power: *agrees* then means that a difference of the size "
+        "of the tolerance cannot be seen, not that there is none."
     )
     section.advice = _advice(section.rows, kinds)
     section.elapsed_s = time.perf_counter() - started
     return section
+
+
+def _recorded_text() -> str:
+    """The recorded seed-to-seed σ, in words, for the report."""
+    return "; ".join(
+        f"{label}: "
+        + ", ".join(f"σ_{backend} = {number(sigma, 2)}" for backend, sigma in sigmas.items())
+        for label, sigmas in SEED_SCATTER.items()
+    )
 
 
 def _expected_cost(spec: RunSpec) -> float:

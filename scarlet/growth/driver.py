@@ -52,7 +52,9 @@ from scarlet.metrics import GrowthMetrics, summary
 from scarlet.placements import Aggregate, Placement, ShapeSpec
 from scarlet.shapes.shape import Shape, load_shape
 
-CHECKPOINT_FORMAT = 1
+#: 2 since 0.3.0: uniform orientations come from scipy's ``Rotation.random``, which
+#: consumes the placement stream differently, so a format-1 checkpoint cannot be resumed.
+CHECKPOINT_FORMAT = 2
 
 #: Called after each placed particle with (particles placed, total, porosity).
 ProgressCallback = Callable[[int, int, float], None]
@@ -293,6 +295,12 @@ class Grower:
 
     def restore(self, doc: dict[str, Any], source: Path) -> None:
         """Continue from a checkpoint document made with the same config."""
+        if doc.get("format") == 1:
+            raise ScarletError(
+                f"{source}: a checkpoint of scarlet 0.2 or older, which drew orientations "
+                "from another random stream; this version cannot resume it: start over "
+                "with --overwrite"
+            )
         if doc.get("format") != CHECKPOINT_FORMAT or "placements" not in doc:
             raise ScarletError(f"{source}: not a scarlet checkpoint (or from another version)")
         if json.loads(json.dumps(self.config.to_dict())) != doc.get("config"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 
 def uniform_direction(rng: np.random.Generator) -> np.ndarray:
@@ -44,37 +45,13 @@ def cap_directions(
 
 
 def uniform_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
-    """``count`` rotation matrices uniform on SO(3) (Shoemake's unit quaternions).
+    """``count`` rotation matrices uniform on SO(3) (scipy's ``Rotation.random``).
 
-    With ``groups`` > 1, ``groups × count`` matrices (G·count, 3, 3): the same matrices,
-    from the same random numbers, as ``groups`` successive calls with ``count``.
+    ``Rotation.random`` normalises Gaussian quaternions drawn row by row, so with
+    ``groups`` > 1 the ``groups × count`` matrices (G·count, 3, 3) are the same, from the
+    same random numbers, as ``groups`` successive calls with ``count``.
     """
-    u1, u2, u3 = _per_group(rng.random((groups, 3, count)))
-    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
-    w = a * np.sin(2 * np.pi * u2)
-    x = a * np.cos(2 * np.pi * u2)
-    y = b * np.sin(2 * np.pi * u3)
-    z = b * np.cos(2 * np.pi * u3)
-    return quaternions_to_matrices(np.stack([w, x, y, z], axis=1))
-
-
-def _per_group(draws: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Random numbers drawn as (G, k, count) — group by group, each group's k rows in
-    turn — as k flat rows of G·count, group after group."""
-    return tuple(np.ascontiguousarray(draws[:, row]).reshape(-1) for row in range(draws.shape[1]))
-
-
-def quaternions_to_matrices(q: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) in (w, x, y, z) order to rotation matrices (N, 3, 3)."""
-    w, x, y, z = q.T
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        axis=1,
-    )
+    return Rotation.random(groups * count, random_state=rng).as_matrix()
 
 
 def paper_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
@@ -82,27 +59,14 @@ def paper_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np
 
     φ, ψ ~ U(0°, 360°) and θ ~ U(0°, 180°). This is *not* uniform on SO(3) (it
     over-samples orientations near θ = 0 and 180°); use it to reproduce the paper.
-    ``groups``: as in :func:`uniform_rotations`.
+    ``groups``: as in :func:`uniform_rotations` (the angles of each group are drawn
+    together: φ, ψ, θ of its ``count`` rotations in turn).
     """
-    phi, psi, theta = _per_group(rng.random((groups, 3, count)))
-    phi, psi, theta = phi * 2 * np.pi, psi * 2 * np.pi, theta * np.pi
-    return _rz(phi) @ _rx(theta) @ _rz(psi)
-
-
-def _rz(angle: np.ndarray) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.zeros((len(angle), 3, 3))
-    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1] = c, -s, s, c
-    out[:, 2, 2] = 1.0
-    return out
-
-
-def _rx(angle: np.ndarray) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.zeros((len(angle), 3, 3))
-    out[:, 1, 1], out[:, 1, 2], out[:, 2, 1], out[:, 2, 2] = c, -s, s, c
-    out[:, 0, 0] = 1.0
-    return out
+    draws = rng.random((groups, 3, count))
+    phi, psi, theta = (np.ascontiguousarray(draws[:, row]).reshape(-1) for row in range(3))
+    # Upper-case "ZXZ" is scipy's intrinsic sequence: R = Rz(φ)·Rx(θ)·Rz(ψ).
+    angles = np.column_stack([phi * 2 * np.pi, theta * np.pi, psi * 2 * np.pi])
+    return Rotation.from_euler("ZXZ", angles).as_matrix()
 
 
 def rotations(kind: str, count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
