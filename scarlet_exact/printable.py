@@ -183,6 +183,13 @@ class _Item:
     label: str
 
 
+#: What manifold3d raises for a mesh it cannot use: ``ManifoldError`` since 4.0 (before,
+#: the solid's status said so).
+_MANIFOLD_ERRORS: tuple[type[Exception], ...] = tuple(
+    error for error in (getattr(manifold3d, "ManifoldError", None),) if error is not None
+)
+
+
 def _solid(vertices: np.ndarray, faces: np.ndarray, label: str) -> manifold3d.Manifold:
     """A manifold3d solid from a closed triangle mesh, or a ShapeError naming ``label``."""
     points = np.asarray(vertices, dtype=float)
@@ -195,16 +202,18 @@ def _solid(vertices: np.ndarray, faces: np.ndarray, label: str) -> manifold3d.Ma
         raise ShapeError(f"{label}: triangle indices are not integers in [0, {len(points)})")
     if not np.isfinite(points).all():
         raise ShapeError(f"{label}: NaN or infinite vertex coordinates")
-    solid = manifold3d.Manifold(
-        manifold3d.Mesh(
-            vert_properties=np.ascontiguousarray(points, dtype=np.float32),
-            tri_verts=np.ascontiguousarray(tri, dtype=np.uint32),
-        )
+    mesh = manifold3d.Mesh(
+        vert_properties=np.ascontiguousarray(points, dtype=np.float32),
+        tri_verts=np.ascontiguousarray(tri, dtype=np.uint32),
     )
-    status = solid.status()
-    if status != manifold3d.Error.NoError:
+    try:
+        solid = manifold3d.Manifold(mesh)
+        problem = None if solid.status() == manifold3d.Error.NoError else solid.status().name
+    except _MANIFOLD_ERRORS as exc:
+        problem = str(exc)
+    if problem is not None:
         raise ShapeError(
-            f"{label}: manifold3d cannot use this mesh ({status.name}); it must be a closed, "
+            f"{label}: manifold3d cannot use this mesh ({problem}); it must be a closed, "
             "consistently wound surface without duplicate or degenerate triangles"
         )
     return solid
