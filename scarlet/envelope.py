@@ -19,6 +19,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from scarlet.backend.interface import Backend, Body
 from scarlet.errors import ConfigError
+from scarlet.jit import compiled
 from scarlet.placements import Placement, ShapeSpec
 from scarlet.shapes.shape import Shape
 
@@ -79,6 +80,12 @@ class EnvelopePoints:
         return self._backend.envelope_points(body, placement)
 
 
+#: Point–plane heights a hull tracker computes with numpy before it uses the compiled
+#: kernel (which gives the same masks): about what the kernel's one-time load in a
+#: process (~0.25 s) saves, so that small builds do not pay for it.
+NUMPY_HEIGHTS = 30_000_000
+
+
 class HullTracker:
     """Volume of the convex hull of a growing point set, updated locally.
 
@@ -99,6 +106,9 @@ class HullTracker:
         self._vertices = np.empty((0, 3))
         self._triangles = np.empty((0, 3), dtype=np.intp)
         self._planes = np.empty((0, 4))
+        #: Whether the triangles form a closed, consistently oriented surface.
+        self._closed = False
+        self._heights_done = 0
 
     @property
     def points(self) -> np.ndarray:
@@ -118,9 +128,11 @@ class HullTracker:
         near = np.flatnonzero(_heights(centre[None, :], self._planes)[0] > -radius)
         if not len(near):
             return points[:0], seen
-        beyond = _heights(points, self._planes[near]) > self._tolerance
-        seen[near] = beyond.any(axis=0)
-        return points[beyond.any(axis=1)], seen
+        # The compiled kernel once numpy has spent about its one-time load on the heights.
+        self._heights_done += len(points) * len(near)
+        jit = None if self._heights_done > NUMPY_HEIGHTS else False
+        outside, seen[near] = beyond_masks(points, self._planes[near], self._tolerance, jit)
+        return points[outside], seen
 
     @property
     def _tolerance(self) -> float:
@@ -162,19 +174,29 @@ class HullTracker:
         kept = ~seen
         surface = np.vstack([self._triangles[kept], patch])
         vertices = np.vstack([self._vertices, new])
-        opposite = _opposite_vertices(surface)
-        if opposite is None:
+        if self._closed:
+            # Only the facets around the rim can break the closure of a closed surface.
+            on_rim = np.zeros(len(vertices), dtype=bool)
+            on_rim[rim] = True
+            around = kept & on_rim[self._triangles].any(axis=1)
+            beyond = _patch_far_vertices(
+                self._triangles[seen], self._triangles[around], patch, len(vertices)
+            )
+        else:
+            opposite = _opposite_vertices(surface)
+            beyond = None if opposite is None else opposite[-len(patch) :]
+        if beyond is None:
             return False
         # Closed and convex at every edge of the new patch: the surface bounds a convex
         # body whose vertices are the old hull's survivors and the new points, which is
         # the hull of both.
-        beyond = opposite[-len(patch) :]
         height = np.einsum("ijk,ik->ij", vertices[beyond], patch_planes[:, :3])
         if np.any(height + patch_planes[:, 3:] > self._tolerance):
             return False
         self._vertices = vertices
         self._scale = max(self._scale, float(np.abs(new).max()))
         self._triangles = surface
+        self._closed = True
         self._planes = np.vstack([self._planes[kept], patch_planes])
         self.volume = _volume(self._vertices, surface)
         if len(self._vertices) > 3 * len(surface) + 1000:
@@ -195,6 +217,7 @@ class HullTracker:
         self._vertices = points[used]
         self._scale = max(float(np.abs(self._vertices).max()), 1e-300)
         self._triangles = remap[triangles]
+        self._closed = _opposite_vertices(self._triangles) is not None
         self._planes = planes
         self.volume = float(hull.volume)
         return self.volume
@@ -210,6 +233,68 @@ def _heights(points: np.ndarray, planes: np.ndarray) -> np.ndarray:
     """
     x, y, z = (points[:, k : k + 1] for k in range(3))
     return x * planes[:, 0] + y * planes[:, 1] + z * planes[:, 2] + planes[:, 3]
+
+
+def beyond_masks(
+    points: np.ndarray, planes: np.ndarray, tolerance: float, jit: bool | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which ``points`` lie beyond some plane, and which ``planes`` some point lies beyond.
+
+    Parameters
+    ----------
+    points
+        (P, 3) points.
+    planes
+        (F, 4) planes (unit normal, offset).
+    tolerance
+        A point is beyond a plane when its height above it exceeds this.
+    jit
+        Use the compiled kernel: ``None`` when numba is installed, ``False`` for the
+        pure-numpy reference (:func:`_heights` of every pair), which it equals exactly.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (P,) and (F,) boolean masks.
+    """
+    if jit is None:
+        jit = _beyond_kernel is not None
+    if jit:
+        return _beyond_kernel(
+            np.ascontiguousarray(points, dtype=float),
+            np.ascontiguousarray(planes, dtype=float),
+            float(tolerance),
+        )
+    beyond = _heights(points, planes) > tolerance
+    return beyond.any(axis=1), beyond.any(axis=0)
+
+
+def _beyond_masks(
+    points: np.ndarray, planes: np.ndarray, tolerance: float
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """:func:`beyond_masks` as loops: the heights of :func:`_heights`, operation for
+    operation. A plane is seen as soon as one point is beyond it; a point is outside as
+    soon as it is beyond one seen plane (every plane it is beyond is seen)."""
+    n_points, n_planes = points.shape[0], planes.shape[0]
+    outside = np.zeros(n_points, dtype=np.bool_)
+    seen = np.zeros(n_planes, dtype=np.bool_)
+    for f in range(n_planes):
+        a, b, c, d = planes[f, 0], planes[f, 1], planes[f, 2], planes[f, 3]
+        for p in range(n_points):
+            if points[p, 0] * a + points[p, 1] * b + points[p, 2] * c + d > tolerance:
+                seen[f] = True
+                break
+    visible = np.flatnonzero(seen)
+    for p in range(n_points):
+        x, y, z = points[p, 0], points[p, 1], points[p, 2]
+        for f in visible:
+            if x * planes[f, 0] + y * planes[f, 1] + z * planes[f, 2] + planes[f, 3] > tolerance:
+                outside[p] = True
+                break
+    return outside, seen
+
+
+_beyond_kernel = compiled(_beyond_masks)
 
 
 def _outward(points: np.ndarray, hull: ConvexHull) -> tuple[np.ndarray, np.ndarray]:
@@ -237,6 +322,52 @@ def _opposite_vertices(triangles: np.ndarray) -> np.ndarray | None:
     slot = np.minimum(np.searchsorted(ordered, backward), len(ordered) - 1)
     if not np.array_equal(ordered[slot], backward):
         return None
+    return far[order[slot]].reshape(-1, 3)
+
+
+def _edge_keys(triangles: np.ndarray, span: int, reverse: bool = False) -> np.ndarray:
+    """One integer per directed edge of each triangle (edges 01, 12, 20), (T·3,);
+    ``reverse``: of the edges run backwards."""
+    start, end = (
+        (triangles[:, [1, 2, 0]], triangles) if reverse else (triangles, triangles[:, [1, 2, 0]])
+    )
+    return (start.astype(np.int64) * span + end).reshape(-1)
+
+
+def _patch_far_vertices(
+    removed: np.ndarray, around: np.ndarray, patch: np.ndarray, span: int
+) -> np.ndarray | None:
+    """:func:`_opposite_vertices` of the patch's rows of a closed surface whose
+    ``removed`` triangles are replaced by ``patch``, from the triangles near the change.
+
+    ``around`` holds every kept triangle with a vertex on the removed ones. The new
+    surface is closed and consistently oriented exactly when no directed edge of
+    ``around`` and ``patch`` repeats, every patch edge runs backwards along one of them,
+    and every edge of the hole (an edge of the removed triangles whose reverse was not
+    removed) is a patch edge: a patch edge or a repeat elsewhere would need a vertex of
+    the removed triangles, and the other kept edges were paired already. A patch edge
+    running back along a kept edge closes the hole there (the kept edge's old partner
+    was removed, or the patch edge would repeat one of ``around``). ``None`` if it
+    is not closed; ``span`` exceeds every vertex index.
+    """
+    local = np.vstack([around, patch])
+    keys = _edge_keys(local, span)
+    order = np.argsort(keys)
+    ordered = keys[order]
+    if np.any(ordered[1:] == ordered[:-1]):
+        return None
+    backward = _edge_keys(patch, span, reverse=True)
+    slot = np.minimum(np.searchsorted(ordered, backward), len(ordered) - 1)
+    if not np.array_equal(ordered[slot], backward):
+        return None
+    # Each patch edge running back along a kept one closes an edge of the hole (a repeat
+    # is excluded above): all of them are closed when they are as many.
+    inner = np.sort(_edge_keys(removed, span))
+    back = _edge_keys(removed, span, reverse=True)
+    matched = inner[np.minimum(np.searchsorted(inner, back), len(inner) - 1)] == back
+    if np.count_nonzero(order[slot] < 3 * len(around)) != len(back) - np.count_nonzero(matched):
+        return None
+    far = local[:, [2, 0, 1]].reshape(-1)
     return far[order[slot]].reshape(-1, 3)
 
 

@@ -28,9 +28,10 @@ Pure numpy (the reference; always available)
     The contacts are backed off by round-off and given their partners in one pass.
 
 Compiled (:mod:`scarlet_spheres.compiled`, when numba is installed)
-    A compiled best-first search finds every candidate's impact; the candidate bound
-    then drops those that cannot win, and the few left are refined (backed off, partners
-    named) by the one-candidate search.
+    A compiled best-first search finds every candidate's impact, a block of candidates
+    at a time: the candidate bound, updated between blocks, stops a candidate as soon as
+    it is known not to win. The bound then drops every candidate that cannot win, and
+    the few left are refined (backed off, partners named) by the one-candidate search.
 """
 
 from __future__ import annotations
@@ -59,6 +60,10 @@ if TYPE_CHECKING:
 #: The first travel threshold of a candidate: its lower bound plus this fraction of the
 #: moving body's bounding diameter.
 FIRST_WINDOW = 0.25
+
+#: Candidates per call of the compiled kernel: the caller's bound is updated between
+#: calls.
+KERNEL_BLOCK = 32
 
 #: Until a candidate has a hit, a round solves only its group pairs whose bound is within
 #: this fraction of the moving body's bounding diameter of its lowest pending one.
@@ -156,14 +161,15 @@ def batched_contacts(
         search = _Search(spheres, body, scale, rotations, starts, directions, max_travel, tolerance)
         search.run(bound)
         return search.contacts()
-    # The compiled kernel finds every candidate's impact; the one-candidate search then
-    # refines (backs off and names the partners of) only those that can still win.
-    travel = compiled_impacts(
-        spheres, body, scale, rotations, starts, directions, max_travel, tolerance
+    # The compiled kernel finds every candidate's impact (or that it cannot win); the
+    # one-candidate search then refines (backs off and names the partners of) only
+    # those that can still win.
+    travel, dropped = compiled_impacts(
+        spheres, body, scale, rotations, starts, directions, max_travel, tolerance, bound
     )
-    dropped = np.zeros(m, dtype=bool)
     if bound is not None:
-        dropped = np.isfinite(travel) & (travel < bound(travel))
+        exact = np.where(dropped, np.nan, travel)
+        dropped |= np.isfinite(travel) & (travel < bound(exact))
     partners: list[tuple[int, ...] | None] = [None] * m
     for i in np.flatnonzero(np.isfinite(travel) & ~dropped):
         moving = moving_spheres(body, scale, rotations[i], starts[i], given[i])
@@ -183,13 +189,21 @@ def compiled_impacts(
     directions: np.ndarray,
     max_travel: float,
     tolerance: float,
-) -> np.ndarray:
+    bound: CandidateBound | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Every candidate's first impact (``inf`` for a miss) by the compiled kernel
-    (arguments as for :func:`batched_contacts`, directions unit)."""
+    (arguments as for :func:`batched_contacts`, directions unit), and which candidates
+    it stopped early as unable to win.
+
+    The candidates go to the kernel in blocks of :data:`KERNEL_BLOCK`; before each block
+    the caller's bound, given the exact travels so far, sets the travel under which a
+    candidate of the block is stopped as soon as it has an impact there.
+    """
     if first_impacts is None:
         raise RuntimeError("the compiled kernel needs numba (pip install numba)")
+    m = len(starts)
     tree, bounds = spheres.hierarchy(), body.bounds
-    return first_impacts(
+    fixed = (
         scale * body.centres, scale * body.radii, scale * bounds.centre[None],
         scale * bounds.radius, scale * bounds.group_centre, scale * bounds.group_radius,
         body.group_starts[:-1], np.diff(body.group_starts), rotations, starts, directions,
@@ -197,6 +211,14 @@ def compiled_impacts(
         tree.group_centre, tree.group_radius, tree.group_start, tree.group_count,
         max_travel, tolerance,
     )  # fmt: skip
+    travel = np.full(m, np.nan)
+    cut = np.zeros(m, dtype=bool)
+    limits = np.zeros(m)
+    for first in range(0, m, KERNEL_BLOCK):
+        if bound is not None and first:
+            limits = np.array(bound(np.where(cut, np.nan, travel)), dtype=float)
+        first_impacts(*fixed, limits, travel, cut, first, min(m, first + KERNEL_BLOCK))
+    return travel, cut
 
 
 class _Search:

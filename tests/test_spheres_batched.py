@@ -15,7 +15,7 @@ from scarlet.backend.interface import Scene
 from scarlet.config.build_config import BuildConfig, load_config
 from scarlet.growth.driver import SelectionBound, grow
 from scarlet_spheres.backend import SphereBody, SphereScene, moving_spheres
-from scarlet_spheres.batched import batched_contacts
+from scarlet_spheres.batched import KERNEL_BLOCK, batched_contacts, compiled_impacts
 from scarlet_spheres.compiled import AVAILABLE
 from scarlet_spheres.contact import SphereSet, analytic_contact, group_spheres
 
@@ -117,17 +117,23 @@ def test_touching_and_grazing_single_spheres(compiled) -> None:
     assert batch.travel[5] == np.inf
 
 
-@pytest.mark.parametrize("compiled", MODES)
-def test_the_bound_drops_only_candidates_that_cannot_win(random_scene, compiled) -> None:
-    rng = np.random.default_rng(11)
+def _inward_cone(scene: SphereSet, m: int, seed: int) -> tuple[tuple, SelectionBound]:
+    """Arguments of ``batched_contacts`` for ``m`` random candidates shot at the origin
+    from every side, and the engine's bound for them."""
+    rng = np.random.default_rng(seed)
     body = _body(*_cluster(rng, 40, 0.8))
-    m = 60
     paths = rng.normal(size=(m, 3))
     paths /= np.linalg.norm(paths, axis=1)[:, None]
     starts = 30.0 * paths
-    rotations = Rotation.random(m, random_state=2).as_matrix()
-    bound = SelectionBound(starts, paths, np.zeros(3))
-    args = (random_scene, body, 1.0, rotations, starts, -paths, 60.0, TOLERANCE)
+    rotations = Rotation.random(m, random_state=seed).as_matrix()
+    args = (scene, body, 1.0, rotations, starts, -paths, 60.0, TOLERANCE)
+    return args, SelectionBound(starts, paths, np.zeros(3))
+
+
+@pytest.mark.parametrize("compiled", MODES)
+def test_the_bound_drops_only_candidates_that_cannot_win(random_scene, compiled) -> None:
+    m = 60
+    args, bound = _inward_cone(random_scene, m, seed=11)
     full = batched_contacts(*args, compiled=compiled)
     pruned = batched_contacts(*args, bound, compiled=compiled)
     winner = bound.winner(full)
@@ -138,6 +144,21 @@ def test_the_bound_drops_only_candidates_that_cannot_win(random_scene, compiled)
     assert cut.sum() > m // 2  # most candidates are dropped unrefined
     distance = bound.distances(full.travel)
     assert (distance[cut] > distance[winner]).all()
+
+
+@pytest.mark.skipif(not AVAILABLE, reason="numba not installed")
+def test_the_kernel_stops_only_candidates_that_cannot_win(random_scene) -> None:
+    # Blocks of candidates: from the second block on, a candidate is stopped at an
+    # impact before its bound; every other travel is the exact first impact.
+    m = 3 * KERNEL_BLOCK
+    args, bound = _inward_cone(random_scene, m, seed=12)
+    exact, none_cut = compiled_impacts(*args)
+    travel, cut = compiled_impacts(*args, bound)
+    assert not none_cut.any() and not cut[:KERNEL_BLOCK].any() and cut.sum() > m // 4
+    np.testing.assert_array_equal(travel[~cut], exact[~cut])
+    assert (travel[cut] >= exact[cut]).all()
+    assert (travel[cut] < bound(np.where(cut, np.nan, travel))[cut]).all()
+    assert bound.distances(exact)[cut].min() > np.nanmin(bound.distances(exact))
 
 
 @pytest.mark.parametrize("compiled", MODES)
