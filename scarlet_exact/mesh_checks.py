@@ -7,9 +7,9 @@ the triangle arrays as the STL stores them.
 * :func:`surface_defects`: edges not shared by exactly two opposite faces (not
   watertight) and pinch vertices (parts meeting at a point).
 * :func:`sliver_faces`: triangles with an angle or an area below a threshold.
-* :func:`self_intersections`: faces that cross a non-adjacent face, by an exact-sign
-  triangle–triangle test in float64 over candidate pairs from a k-d tree of triangle
-  bounding spheres.
+* :func:`self_intersections`: faces that cross a non-adjacent face, by a float64
+  triangle–triangle test with a tolerance over candidate pairs from a tree of
+  axis-aligned boxes (:mod:`scarlet_exact.crossings`).
 """
 
 from __future__ import annotations
@@ -17,10 +17,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
-#: Candidate triangle pairs tested at once (bounds the memory of the test).
-_PAIR_BATCH = 500_000
+from scarlet_exact import compiled_crossings, crossings
 
 
 def stl_surface(
@@ -141,81 +139,17 @@ def sliver_faces(
     return np.flatnonzero(thin | (0.5 * twice_area < min_area))
 
 
-def _candidate_pairs(tri: np.ndarray, subset: np.ndarray) -> np.ndarray:
-    """Pairs (i < j) of triangles, one of them in ``subset``, whose bounding spheres
-    (about the centroid) overlap; searched per size class so that a few large triangles
-    do not widen every search."""
-    centre = tri.mean(axis=1)
-    radius = np.linalg.norm(tri - centre[:, None, :], axis=2).max(axis=1)
-    level = np.floor(np.log2(np.maximum(radius, radius.max() * 1e-6))).astype(np.int64)
-    in_subset = np.zeros(len(tri), dtype=bool)
-    in_subset[subset] = True
-    blocks = [np.zeros((0, 2), dtype=np.int64)]
-    classes = [np.flatnonzero(level == value) for value in np.unique(level)]
-    for members_b in classes:
-        tree_b = cKDTree(centre[members_b])
-        for members_a in classes:
-            queries = members_a[in_subset[members_a]]
-            if len(queries) == 0:
-                continue
-            reach = radius[queries].max() + radius[members_b].max()
-            hits = cKDTree(centre[queries]).sparse_distance_matrix(
-                tree_b, reach, output_type="ndarray"
-            )
-            i, j = queries[hits["i"]], members_b[hits["j"]]
-            close = np.linalg.norm(centre[i] - centre[j], axis=1) <= radius[i] + radius[j]
-            blocks.append(np.column_stack([np.minimum(i, j), np.maximum(i, j)])[close])
-    pairs = np.unique(np.vstack(blocks), axis=0)
-    return pairs[pairs[:, 0] != pairs[:, 1]]
-
-
-def _plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndarray, ...]:
-    """Signed distances of ``other``'s corners to the planes of ``tri``, and whether
-    ``other`` fails to pierce the plane: it does only with corners farther than ``tol``
-    on both sides (a corner within ``tol`` touches; nearly coplanar neighbours do not
-    cross)."""
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    distance = np.einsum("pkd,pd->pk", other - tri[:, None, 0], normal)
-    one_side = ~((distance > tol).any(axis=1) & (distance < -tol).any(axis=1))
-    return normal, distance, one_side
-
-
-def _interval(tri: np.ndarray, distance: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """Interval of the line ``axis`` covered by each triangle where it meets the other
-    triangle's plane (its corners on the plane and its edges crossing it)."""
-    ends = np.roll(tri, -1, axis=1)
-    d_end = np.roll(distance, -1, axis=1)
-    crosses = distance * d_end < 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(crosses, distance / (distance - d_end), 0.0)
-    points = np.concatenate([tri, tri + t[..., None] * (ends - tri)], axis=1)
-    valid = np.concatenate([distance == 0, crosses], axis=1)
-    position = np.einsum("pkd,pd->pk", points, axis)
-    low = np.where(valid, position, np.inf).min(axis=1)
-    high = np.where(valid, position, -np.inf).max(axis=1)
-    return np.column_stack([low, high])
-
-
-def _crossing(first: np.ndarray, second: np.ndarray, tol: float) -> np.ndarray:
-    """Which triangle pairs (P, 3, 3) cross each other by more than ``tol``."""
-    normal_1, distance_2, apart_2 = _plane_side(first, second, tol)
-    normal_2, distance_1, apart_1 = _plane_side(second, first, tol)
-    axis = np.cross(normal_1, normal_2)
-    length = np.linalg.norm(axis, axis=1)
-    skew = length > 1e-9
-    hit = ~(apart_1 | apart_2) & skew
-    axis = axis / np.where(skew, length, 1.0)[:, None]
-    span_1 = _interval(first, distance_1, axis)
-    span_2 = _interval(second, distance_2, axis)
-    overlap = np.minimum(span_1[:, 1], span_2[:, 1]) - np.maximum(span_1[:, 0], span_2[:, 0])
-    return hit & (overlap > tol)
-
-
 def self_intersections(
-    vertices: np.ndarray, faces: np.ndarray, tol: float, subset: np.ndarray | None = None
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    tol: float,
+    subset: np.ndarray | None = None,
+    compiled: bool | None = None,
 ) -> np.ndarray:
     """Indices of the faces that cross another face sharing no vertex with them.
+
+    A box-tree broad phase and a float64 triangle–triangle test with a tolerance
+    (:mod:`scarlet_exact.crossings`), compiled when numba is installed.
 
     Parameters
     ----------
@@ -226,7 +160,10 @@ def self_intersections(
         resolution, far above float32 rounding).
     subset
         Test only the pairs with at least one face among these (default: all faces),
-        e.g. the faces near the seams of a union.
+        e.g. the faces a clean-up pass changed.
+    compiled
+        Use the compiled kernel (default: when numba is available); ``False`` runs the
+        numpy reference.
 
     Returns
     -------
@@ -235,15 +172,28 @@ def self_intersections(
     """
     tri_index = np.asarray(faces, dtype=np.int64)
     tri = np.asarray(vertices, dtype=np.float64)[tri_index]
-    if len(tri) < 2:
+    is_query = np.zeros(len(tri), dtype=bool)
+    is_query[slice(None) if subset is None else np.asarray(subset, dtype=np.int64)] = True
+    if len(tri) < 2 or not is_query.any():
         return np.zeros(0, dtype=np.int64)
-    pairs = _candidate_pairs(tri, np.arange(len(tri)) if subset is None else subset)
-    shared = (tri_index[pairs[:, 0]][:, :, None] == tri_index[pairs[:, 1]][:, None, :]).any(
-        axis=(1, 2)
+    tree = crossings.box_tree(*crossings.triangle_boxes(tri))
+    if compiled is None:
+        compiled = compiled_crossings.AVAILABLE
+    if not compiled:
+        return np.flatnonzero(crossings.crossing_faces_numpy(tri, tri_index, tree, is_query, tol))
+    if not compiled_crossings.AVAILABLE:
+        raise RuntimeError("the compiled crossing check needs numba (pip install numba)")
+    active = crossings.active_nodes(tree, is_query)
+    bad = compiled_crossings.crossing_flags(
+        tri,
+        tri_index,
+        tree.order,
+        tree.low,
+        tree.high,
+        tree.n_leaves,
+        crossings.LEAF_SIZE,
+        is_query,
+        active,
+        tol,
     )
-    pairs = pairs[~shared]
-    bad = [
-        chunk[_crossing(tri[chunk[:, 0]], tri[chunk[:, 1]], tol)]
-        for chunk in np.array_split(pairs, max(1, -(-len(pairs) // _PAIR_BATCH)))
-    ]
-    return np.unique(np.concatenate([b.reshape(-1) for b in bad]))
+    return np.flatnonzero(bad)

@@ -1,0 +1,207 @@
+"""Optional compiled kernel of the crossing check (numba, see :mod:`scarlet.jit`).
+
+:func:`crossing_flags` descends the box tree of :mod:`scarlet_exact.crossings` against
+itself depth first (a stack of node pairs) and tests each candidate pair as it is
+found, so no list of pairs is ever held. Its triangle–triangle test performs the
+operations of :func:`scarlet_exact.crossings.crossing` one pair at a time
+(:func:`pairs_cross` exposes it for the tests); the numpy function stays the reference
+and is what runs without numba or with ``SCARLET_NO_JIT=1``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from scarlet.jit import numba_or_none
+from scarlet_exact.crossings import PARALLEL
+
+numba = numba_or_none()
+
+#: True when the compiled kernel is in use.
+AVAILABLE = numba is not None
+
+
+def _plane_distances(tri: np.ndarray, a: int, other: np.ndarray, b: int, out: np.ndarray):
+    """Unit normal of ``tri[a]`` and the signed distances of ``other[b]``'s corners to its
+    plane (into ``out``); the normal is NaN for a degenerate triangle."""
+    ux, uy, uz = (
+        tri[a, 1, 0] - tri[a, 0, 0],
+        tri[a, 1, 1] - tri[a, 0, 1],
+        tri[a, 1, 2] - tri[a, 0, 2],
+    )
+    vx, vy, vz = (
+        tri[a, 2, 0] - tri[a, 0, 0],
+        tri[a, 2, 1] - tri[a, 0, 1],
+        tri[a, 2, 2] - tri[a, 0, 2],
+    )
+    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / norm, ny / norm, nz / norm
+    for k in range(3):
+        out[k] = (
+            (other[b, k, 0] - tri[a, 0, 0]) * nx
+            + (other[b, k, 1] - tri[a, 0, 1]) * ny
+            + (other[b, k, 2] - tri[a, 0, 2]) * nz
+        )
+    return nx, ny, nz
+
+
+def _pierces(distance: np.ndarray, tol: float) -> bool:
+    above = distance[0] > tol or distance[1] > tol or distance[2] > tol
+    below = distance[0] < -tol or distance[1] < -tol or distance[2] < -tol
+    return above and below
+
+
+def _span(tri: np.ndarray, a: int, distance: np.ndarray, ax: float, ay: float, az: float):
+    """(low, high) of the line's interval covered by ``tri[a]`` on the other plane."""
+    low, high = np.inf, -np.inf
+    for k in range(3):
+        e = (k + 1) % 3
+        if distance[k] == 0.0:
+            p = tri[a, k, 0] * ax + tri[a, k, 1] * ay + tri[a, k, 2] * az
+            low, high = min(low, p), max(high, p)
+        if distance[k] * distance[e] < 0.0:
+            t = distance[k] / (distance[k] - distance[e])
+            px = tri[a, k, 0] + t * (tri[a, e, 0] - tri[a, k, 0])
+            py = tri[a, k, 1] + t * (tri[a, e, 1] - tri[a, k, 1])
+            pz = tri[a, k, 2] + t * (tri[a, e, 2] - tri[a, k, 2])
+            p = px * ax + py * ay + pz * az
+            low, high = min(low, p), max(high, p)
+    return low, high
+
+
+def _pair_crosses(
+    first: np.ndarray, a: int, second: np.ndarray, b: int, tol: float, work: np.ndarray
+) -> bool:
+    """Whether ``first[a]`` and ``second[b]`` cross by more than ``tol``."""
+    n1x, n1y, n1z = _plane_distances(first, a, second, b, work[0])
+    if not _pierces(work[0], tol):
+        return False
+    n2x, n2y, n2z = _plane_distances(second, b, first, a, work[1])
+    if not _pierces(work[1], tol):
+        return False
+    ax, ay, az = n1y * n2z - n1z * n2y, n1z * n2x - n1x * n2z, n1x * n2y - n1y * n2x
+    length = np.sqrt(ax * ax + ay * ay + az * az)
+    if not length > PARALLEL:
+        return False
+    ax, ay, az = ax / length, ay / length, az / length
+    low_1, high_1 = _span(first, a, work[1], ax, ay, az)
+    low_2, high_2 = _span(second, b, work[0], ax, ay, az)
+    return min(high_1, high_2) - max(low_1, low_2) > tol
+
+
+def _pairs_cross(first: np.ndarray, second: np.ndarray, tol: float) -> np.ndarray:
+    """:func:`_pair_crosses` of every pair (P, 3, 3): the kernel compared with the
+    reference :func:`scarlet_exact.crossings.crossing`."""
+    out = np.zeros(first.shape[0], dtype=np.bool_)
+    work = np.empty((2, 3))
+    for p in range(first.shape[0]):
+        out[p] = _pair_crosses(first, p, second, p, tol, work)
+    return out
+
+
+def _share_vertex(faces: np.ndarray, i: int, j: int) -> bool:
+    for k in range(3):
+        for m in range(3):
+            if faces[i, k] == faces[j, m]:
+                return True
+    return False
+
+
+def _boxes_meet(low_a: np.ndarray, high_a: np.ndarray, low_b: np.ndarray, high_b: np.ndarray):
+    meet = True
+    for d in range(3):
+        meet &= low_a[d] <= high_b[d] and low_b[d] <= high_a[d]
+    return meet
+
+
+def _leaf_pair(mesh, tol, bad, work, other_low, other_high, slots_a, slots_b) -> None:
+    """Test the triangles in two ranges of leaf slots (each pair once when the ranges
+    are one leaf) and flag those that cross; a triangle of the first leaf is paired only
+    if its box meets the other leaf's box (``other_low``, ``other_high``)."""
+    tri, faces, order, box_low, box_high, is_query = mesh
+    same = slots_a[0] == slots_b[0]
+    for si in range(slots_a[0], slots_a[1]):
+        if not _boxes_meet(box_low[si], box_high[si], other_low, other_high):
+            continue
+        i = order[si]
+        for sj in range(si + 1 if same else slots_b[0], slots_b[1]):
+            j = order[sj]
+            if not (is_query[i] or is_query[j]):
+                continue
+            if not _boxes_meet(box_low[si], box_high[si], box_low[sj], box_high[sj]):
+                continue
+            if _share_vertex(faces, i, j) or not _pair_crosses(tri, i, tri, j, tol, work):
+                continue
+            bad[i] = True
+            bad[j] = True
+
+
+def _crossing_flags(
+    tri: np.ndarray,
+    faces: np.ndarray,
+    order: np.ndarray,
+    node_low: np.ndarray,
+    node_high: np.ndarray,
+    n_leaves: int,
+    leaf_size: int,
+    is_query: np.ndarray,
+    active: np.ndarray,
+    tol: float,
+) -> np.ndarray:
+    """Mask of the triangles crossing another: the tree descended against itself depth
+    first (node pairs a ≤ b), each candidate pair tested as it is found."""
+    m = tri.shape[0]
+    box_low = np.empty((m, 3))  # triangle boxes in leaf-slot order
+    box_high = np.empty((m, 3))
+    for s in range(m):
+        t = order[s]
+        for d in range(3):
+            box_low[s, d] = min(tri[t, 0, d], tri[t, 1, d], tri[t, 2, d])
+            box_high[s, d] = max(tri[t, 0, d], tri[t, 1, d], tri[t, 2, d])
+    bad = np.zeros(m, dtype=np.bool_)
+    work = np.empty((2, 3))
+    mesh = (tri, faces, order, box_low, box_high, is_query)
+    stack = np.empty((256, 2), dtype=np.int64)  # ≤ 4 pairs per level of the tree
+    top = 0
+    if active[1]:
+        stack[0, 0], stack[0, 1] = 1, 1
+        top = 1
+    while top > 0:
+        top -= 1
+        a, b = stack[top, 0], stack[top, 1]
+        if not (active[a] or active[b]):
+            continue
+        if not _boxes_meet(node_low[a], node_high[a], node_low[b], node_high[b]):
+            continue
+        if a < n_leaves:  # both on one level: push the child pairs
+            for ca in range(2 * a, 2 * a + 2):
+                for cb in range(2 * b, 2 * b + 2):
+                    if a < b or ca <= cb:
+                        stack[top, 0], stack[top, 1] = ca, cb
+                        top += 1
+            continue
+        first_a, first_b = (a - n_leaves) * leaf_size, (b - n_leaves) * leaf_size
+        slots_a = (first_a, min(first_a + leaf_size, m))
+        slots_b = (first_b, min(first_b + leaf_size, m))
+        _leaf_pair(mesh, tol, bad, work, node_low[b], node_high[b], slots_a, slots_b)
+    return bad
+
+
+crossing_flags: Any = None
+pairs_cross: Any = None
+if numba is not None:
+    # error_model="numpy": a degenerate triangle's normal is NaN (no crossing), as in numpy.
+    _inline = numba.njit(cache=True, error_model="numpy", inline="always")
+    _compiled = numba.njit(cache=True, error_model="numpy")
+    _plane_distances = _inline(_plane_distances)
+    _pierces = _inline(_pierces)
+    _span = _inline(_span)
+    _share_vertex = _inline(_share_vertex)
+    _boxes_meet = _inline(_boxes_meet)
+    _leaf_pair = _inline(_leaf_pair)
+    _pair_crosses = _compiled(_pair_crosses)
+    crossing_flags = _compiled(_crossing_flags)
+    pairs_cross = _compiled(_pairs_cross)
