@@ -80,33 +80,34 @@ def _spread_bits(cells: np.ndarray) -> np.ndarray:
 
 def z_order(points: np.ndarray) -> np.ndarray:
     """Indices sorting ``points`` (N, 3) along a Z-order curve of 2^21 cells per axis."""
-    low = points.min(axis=0)
-    span = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
-    cells = ((points - low) * ((2**21 - 1) / (span if span > 0 else 1.0))).astype(np.uint64)
-    code = _spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << np.uint64(1))
-    code |= _spread_bits(cells[:, 2]) << np.uint64(2)
-    return np.argsort(code, kind="stable")
+    columns = np.ascontiguousarray(points.T)  # reductions along rows are much faster
+    low, high = columns.min(axis=1), columns.max(axis=1)
+    span = float((high - low).max())
+    cells = ((columns - low[:, None]) * ((2**21 - 1) / (span if span > 0 else 1.0))).astype(
+        np.uint64
+    )
+    code = _spread_bits(cells[0]) | (_spread_bits(cells[1]) << np.uint64(1))
+    code |= _spread_bits(cells[2]) << np.uint64(2)
+    return np.argsort(code)
 
 
 def box_tree(low: np.ndarray, high: np.ndarray) -> BoxTree:
     """The tree over triangles with boxes ``low``/``high`` (M, 3), M ≥ 1."""
     order = z_order(0.5 * (low + high))
     n_leaves = 1 << max(0, int(np.ceil(np.log2(-(-len(order) // LEAF_SIZE)))))
-    slots = n_leaves * LEAF_SIZE
-    leaf_low = np.full((slots, 3), np.inf)
-    leaf_high = np.full((slots, 3), -np.inf)
-    leaf_low[: len(order)], leaf_high[: len(order)] = low[order], high[order]
+    level_low = np.full((n_leaves * LEAF_SIZE, 3), np.inf)
+    level_high = np.full((n_leaves * LEAF_SIZE, 3), -np.inf)
+    level_low[: len(order)], level_high[: len(order)] = low[order], high[order]
     node_low = np.empty((2 * n_leaves, 3))
     node_high = np.empty((2 * n_leaves, 3))
-    node_low[n_leaves:] = leaf_low.reshape(n_leaves, LEAF_SIZE, 3).min(axis=1)
-    node_high[n_leaves:] = leaf_high.reshape(n_leaves, LEAF_SIZE, 3).max(axis=1)
-    size = n_leaves
-    while size > 1:  # one level per step: log2(L) steps
-        children = slice(size, 2 * size)
-        half = size // 2
-        node_low[half:size] = node_low[children].reshape(half, 2, 3).min(axis=1)
-        node_high[half:size] = node_high[children].reshape(half, 2, 3).max(axis=1)
-        size = half
+    while len(level_low) > 1:  # pairs of slots, then of nodes, merged a level at a time
+        level_low = np.minimum(level_low[0::2], level_low[1::2])
+        level_high = np.maximum(level_high[0::2], level_high[1::2])
+        if len(level_low) <= n_leaves:
+            node_low[len(level_low) : 2 * len(level_low)] = level_low
+            node_high[len(level_low) : 2 * len(level_low)] = level_high
+    if n_leaves == 1:
+        node_low[1], node_high[1] = level_low[0], level_high[0]
     node_low[0], node_high[0] = np.inf, -np.inf
     return BoxTree(order, node_low, node_high, n_leaves)
 

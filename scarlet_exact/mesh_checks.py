@@ -6,6 +6,8 @@ the triangle arrays as the STL stores them.
 * :func:`stl_surface`: float32 coordinates, vertices at equal positions merged.
 * :func:`surface_defects`: edges not shared by exactly two opposite faces (not
   watertight) and pinch vertices (parts meeting at a point).
+* :func:`bodies`: connected bodies (faces joined by shared edges), as slicers count
+  them, and the number of handles.
 * :func:`sliver_faces`: triangles with an angle or an area below a threshold.
 * :func:`self_intersections`: faces that cross a non-adjacent face, by a float64
   triangle–triangle test with a tolerance over candidate pairs from a tree of
@@ -120,23 +122,63 @@ def surface_defects(
     return bad_edges, pinches
 
 
+def bodies(faces: np.ndarray) -> tuple[np.ndarray, int]:
+    """Bodies of a surface as a slicer counts them, and its number of handles.
+
+    Parameters
+    ----------
+    faces
+        (M, 3) triangles of the surface as the STL stores it (vertices at equal positions
+        merged, :func:`stl_surface`).
+
+    Returns
+    -------
+    label, genus
+        (M,) body of each face (faces sharing an edge are in one body; bodies are
+        numbered from 0) and the number of handles summed over the bodies, from the Euler
+        characteristic (meaningful for a watertight surface without pinch points).
+    """
+    tri = np.asarray(faces, dtype=np.int64)
+    if len(tri) == 0:
+        return np.zeros(0, dtype=np.int64), 0
+    n = np.int64(tri.max() + 1)
+    start, end = tri.reshape(-1), np.roll(tri, -1, axis=1).reshape(-1)
+    key = np.minimum(start, end) * n + np.maximum(start, end)
+    order = np.argsort(key, kind="stable")
+    same = np.flatnonzero(key[order][1:] == key[order][:-1])
+    face = order // 3  # each face joined to the next one on the same edge
+    link = coo_matrix(
+        (np.ones(len(same)), (face[same], face[same + 1])), shape=(len(tri), len(tri))
+    )
+    n_bodies, label = connected_components(link, directed=False)
+    n_edges = len(key) - len(same)
+    euler = len(np.unique(tri)) - n_edges + len(tri)
+    return label, max(int(n_bodies - euler // 2), 0)
+
+
+def triangle_shape(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sine of the smallest angle and area of triangles (P, 3, 3).
+
+    The smallest angle is opposite the shortest edge, so its sine is 2A over the product
+    of the two longest edges (0 for a degenerate triangle).
+    """
+    edges = [tri[:, (k + 1) % 3] - tri[:, k] for k in range(3)]
+    twice_area = np.linalg.norm(np.cross(edges[0], edges[1]), axis=1)
+    lengths = [np.sqrt(np.einsum("pd,pd->p", e, e)) for e in edges]
+    shortest = np.minimum(np.minimum(lengths[0], lengths[1]), lengths[2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sine = twice_area * shortest / (lengths[0] * lengths[1] * lengths[2])
+    return np.nan_to_num(sine, nan=0.0), 0.5 * twice_area
+
+
 def sliver_faces(
     vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, min_area: float
 ) -> np.ndarray:
     """Indices of the triangles with an angle below ``min_angle_deg`` or an area below
     ``min_area`` (in the units of ``vertices`` squared)."""
     tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
-    edges = np.roll(tri, -1, axis=1) - tri  # edge k runs from corner k to corner k+1
-    cross = np.cross(edges[:, 0], edges[:, 1])
-    twice_area = np.linalg.norm(cross, axis=1)
-    lengths = np.linalg.norm(edges, axis=2)
-    # sin(angle at corner k) = 2A / (|edge k| |edge k-1|); the smallest angle is opposite
-    # the shortest edge, so the smallest sine is the one between the two longest edges.
-    longest = np.sort(lengths, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sine = twice_area / (longest[:, 1] * longest[:, 2])
-    thin = ~(sine >= np.sin(np.radians(min_angle_deg)))
-    return np.flatnonzero(thin | (0.5 * twice_area < min_area))
+    sine, area = triangle_shape(tri)
+    return np.flatnonzero((sine < np.sin(np.radians(min_angle_deg))) | (area < min_area))
 
 
 def self_intersections(

@@ -20,12 +20,15 @@ feature f (mm):
    memory estimated first; the particles first (the solid), then the necks (the bond
    volume is the difference).
 4. **Slivers** (triangles with an angle < 1° or an area < (f/20)², left where necks cut
-   particle faces) are collapsed away by :mod:`scarlet_exact.slivers` (no vertex moves
-   more than f / 10, every collapse re-checked for crossings); the few it cannot remove
-   are counted and noted.
-5. **Checks** as a slicer and a mesh checker see the file
-   (:mod:`scarlet_exact.mesh_checks`): watertight, no pinch points, one body, no
-   self-intersection (an independent triangle–triangle test over every face).
+   particle faces) are collapsed or flipped away by :mod:`scarlet_exact.slivers` (no
+   vertex moves more than f / 10, no flip moves the surface more than that, every change
+   re-checked for crossings); a file with slivers left is not printable (the reason says
+   how many).
+5. **Checks** of the file as written, as a slicer and a mesh checker see it
+   (:mod:`scarlet_exact.mesh_checks`, float32 coordinates with equal positions merged):
+   watertight, no pinch points, one body (faces joined by shared edges, the count
+   admesh and PrusaSlicer report), no sliver, no self-intersection (an independent
+   triangle–triangle test over every face, :mod:`scarlet_exact.crossings`).
    Necks are coarse balls (80 faces) to keep their cuts few.
 """
 
@@ -59,6 +62,9 @@ TOLERANCE_FRACTION = 1.0 / 20.0
 #: Longest edge collapsed to remove a sliver, as a fraction of the minimum feature (the
 #: most a vertex moves; slivers by area have edges up to about 1.5 (f / 20)).
 COLLAPSE_FRACTION = 1.0 / 10.0
+#: Tolerance of the crossing check, as a fraction of the minimum feature: far below the
+#: print resolution, far above float32 rounding at print scale.
+CROSSING_FRACTION = 1e-3 * TOLERANCE_FRACTION
 #: Smallest angle of a printable triangle (degrees).
 MIN_ANGLE_DEG = 1.0
 #: Simplification tolerance levels per factor 2 (shared copies per shape).
@@ -80,15 +86,16 @@ class PrintReport:
     print_path, print_3mf
         ``aggregate_print.stl`` / ``.3mf`` in millimetres (``None`` if not written).
     printable
-        True when the solid is watertight, has no pinch points or self-intersections and
-        is one body (slivers are counted and noted, not refused).
+        True when the print surface is watertight, has no pinch points, slivers or
+        self-intersections and is one body.
     reasons
         Why it is not printable, in plain words (empty when it is).
     watertight
         Every edge of the print STL (merged at equal positions) bounds exactly two faces
         of opposite orientation.
     n_bodies
-        Connected bodies in the union.
+        Connected bodies of the print file (faces joined by shared edges, after merging
+        equal float32 positions: what a slicer counts as parts).
     pinch_points
         Vertices where parts meet with zero thickness (one position, several vertices).
     self_intersections
@@ -104,7 +111,7 @@ class PrintReport:
     bond_volume_fraction
         ``bond_volume / solid_volume``.
     genus
-        Number of handles (through-holes), summed over the bodies.
+        Number of handles (through-holes) of the print surface, summed over the bodies.
     n_triangles
         Triangles in the STL.
     n_particles
@@ -353,6 +360,8 @@ def _write_and_check(
     mesh = union.to_mesh64()
     model_vertices = np.asarray(mesh.vert_properties)[:, :3]
     model_faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+    volume = float(union.volume())
+    del mesh, union
     low, high = model_vertices.min(axis=0), model_vertices.max(axis=0)
     scale = target.scale(float((high - low).max()))
     # One solid: the print file is the model file shifted to the origin and scaled.
@@ -364,26 +373,15 @@ def _write_and_check(
             MIN_ANGLE_DEG,
             (TOLERANCE_FRACTION * feature) ** 2,
             COLLAPSE_FRACTION * feature,
-            1e-3 * feature * TOLERANCE_FRACTION,
+            CROSSING_FRACTION * feature,
         )
         bar.advance()
     model_vertices = print_vertices / scale + low
     vertices, faces, merged = mesh_checks.stl_surface(print_vertices, model_faces)
-    bad_edges, pinches = mesh_checks.surface_defects(faces, len(vertices), merged)
-    slivers = mesh_checks.sliver_faces(
-        vertices, faces, MIN_ANGLE_DEG, (TOLERANCE_FRACTION * feature) ** 2
-    )
-    crossing = mesh_checks.self_intersections(vertices, faces, 1e-3 * feature * TOLERANCE_FRACTION)
-    bodies = union.decompose()
-    volume = float(union.volume())
-    reasons = _reasons(len(bodies), bond, bad_edges, pinches, len(crossing), volume)
-    notes = []
-    if len(slivers):
-        notes.append(
-            f"{len(slivers)} sliver triangles (an angle under {MIN_ANGLE_DEG:g}° or an area "
-            f"under ({TOLERANCE_FRACTION * feature:g} mm)²) left where necks meet particle "
-            "faces (no collapse could remove them); slicers accept them"
-        )
+    with progress.task("checking the print file", total=1, unit="step") as bar:
+        checks = _check_surface(vertices, faces, merged, feature)
+        bar.advance()
+    reasons = _reasons(checks, bond, volume, feature)
     out_dir.mkdir(parents=True, exist_ok=True)
     header = f"scarlet aggregate, model units, {len(faces)} triangles"
     model_path = out_dir / MODEL_STL
@@ -396,7 +394,7 @@ def _write_and_check(
             print_path,
             vertices,
             faces,
-            f"scarlet aggregate print, millimetres, {scale:.6g} mm per model unit, "
+            f"scarlet print, millimetres, {scale:.6g} mm per model unit, "
             f"longest side {target.size_mm:g} mm",
         )
         if can_write_3mf():
@@ -430,16 +428,16 @@ def _write_and_check(
         print_3mf=str(print_3mf) if print_3mf else None,
         printable=not reasons,
         reasons=tuple(reasons),
-        watertight=bad_edges == 0,
-        n_bodies=len(bodies),
-        pinch_points=pinches,
-        self_intersections=len(crossing),
-        slivers=len(slivers),
+        watertight=checks.bad_edges == 0,
+        n_bodies=checks.n_bodies,
+        pinch_points=checks.pinches,
+        self_intersections=checks.crossing,
+        slivers=checks.slivers,
         volume=volume,
         solid_volume=solid_volume,
         bond_volume=bond_volume,
         bond_volume_fraction=bond_volume / solid_volume if solid_volume > 0 else 0.0,
-        genus=int(sum(body.genus() for body in bodies)),
+        genus=checks.genus,
         n_triangles=len(faces),
         n_particles=n_particles,
         n_bonds=len(necks),
@@ -448,35 +446,59 @@ def _write_and_check(
         overlap_volume=max(particle_volume - solid_volume, 0.0),
         memory_estimate_bytes=estimate,
         print=facts,
-        notes=tuple(notes),
     )
 
 
-def _reasons(
-    n_bodies: int,
-    bond: float,
-    bad_edges: int,
-    pinches: int,
-    crossing: int,
-    volume: float,
-) -> list[str]:
+@dataclass(frozen=True)
+class _Checks:
+    """What the checks of the print surface found (see :class:`PrintReport`)."""
+
+    bad_edges: int
+    pinches: int
+    n_bodies: int
+    genus: int
+    slivers: int
+    crossing: int
+
+
+def _check_surface(
+    vertices: np.ndarray, faces: np.ndarray, merged: np.ndarray, feature: float
+) -> _Checks:
+    """Check the surface as the print STL stores it (float32, equal positions merged)."""
+    bad_edges, pinches = mesh_checks.surface_defects(faces, len(vertices), merged)
+    label, genus = mesh_checks.bodies(faces)
+    slivers = mesh_checks.sliver_faces(
+        vertices, faces, MIN_ANGLE_DEG, (TOLERANCE_FRACTION * feature) ** 2
+    )
+    crossing = mesh_checks.self_intersections(vertices, faces, CROSSING_FRACTION * feature)
+    n_bodies = int(label.max()) + 1 if len(label) else 0
+    return _Checks(bad_edges, pinches, n_bodies, genus, len(slivers), len(crossing))
+
+
+def _reasons(checks: _Checks, bond: float, volume: float, feature: float) -> list[str]:
     """Why a print file is not printable, in plain words."""
     reasons = []
-    if n_bodies > 1:
+    if checks.n_bodies > 1:
         why = (
             "contacts are not bonded (bond = 0)"
             if bond == 0.0
             else "some particles touch nothing (no contact closer than the neck diameter)"
         )
-        reasons.append(f"{n_bodies} separate bodies: {why}")
-    if bad_edges:
-        reasons.append(f"not watertight: {bad_edges} edges not shared by exactly two faces")
-    if pinches:
+        reasons.append(f"{checks.n_bodies} separate bodies: {why}")
+    if checks.bad_edges:
+        reasons.append(f"not watertight: {checks.bad_edges} edges not shared by exactly two faces")
+    if checks.pinches:
         reasons.append(
-            f"{pinches} pinch points where parts meet with zero thickness (use a bond > 0)"
+            f"{checks.pinches} pinch points where parts meet with zero thickness (use a bond > 0)"
         )
-    if crossing:
-        reasons.append(f"{crossing} self-intersecting faces")
+    if checks.crossing:
+        reasons.append(f"{checks.crossing} self-intersecting faces")
+    if checks.slivers:
+        reasons.append(
+            f"{checks.slivers} sliver triangles (an angle under {MIN_ANGLE_DEG:g}° or an area "
+            f"under ({TOLERANCE_FRACTION * feature:g} mm)²) that no collapse or flip within "
+            "the surface tolerance could remove"
+        )
     if not volume > 0.0:
         reasons.append("the solid is empty")
     return reasons

@@ -25,17 +25,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 
-from scarlet_exact import mesh_checks
+from scarlet_exact import flips, mesh_checks
 
 #: Rounds of independent collapses (each removes most of the slivers left).
 MAX_ROUNDS = 30
 #: Times a round is re-checked after undoing the collapses that made a crossing.
 _ATTEMPTS = 4
-
-
-def _normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    tri = vertices[faces]
-    return np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
 
 
 def _adjacency(faces: np.ndarray, n_vertices: int) -> csr_matrix:
@@ -78,7 +73,9 @@ def _turns_no_face(vertices: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     old = faces[ring.col]
     new = np.where(old == pairs[ring.row, 1][:, None], pairs[ring.row, 0][:, None], old)
     kept = (new[:, 0] != new[:, 1]) & (new[:, 1] != new[:, 2]) & (new[:, 2] != new[:, 0])
-    dot = np.einsum("ij,ij->i", _normals(vertices, old[kept]), _normals(vertices, new[kept]))
+    dot = np.einsum(
+        "ij,ij->i", flips.face_normals(vertices, old[kept]), flips.face_normals(vertices, new[kept])
+    )
     ok = np.ones(len(pairs), dtype=bool)
     ok[ring.row[kept][dot <= 0.0]] = False
     return ok
@@ -86,15 +83,26 @@ def _turns_no_face(vertices: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
 
 def _independent(pairs: np.ndarray, adjacency: csr_matrix, n_vertices: int) -> np.ndarray:
     """A subset of collapses whose closed vertex rings are disjoint (mask)."""
-    ring = adjacency[pairs[:, 0]] + adjacency[pairs[:, 1]]
-    ring = ring.tocoo()
+    ring = (adjacency[pairs[:, 0]] + adjacency[pairs[:, 1]]).tocoo()
     owner = np.concatenate([ring.row, np.arange(len(pairs)), np.arange(len(pairs))])
     vertex = np.concatenate([ring.col, pairs[:, 0], pairs[:, 1]])
-    claim = np.full(n_vertices, len(pairs), dtype=np.int64)
-    np.minimum.at(claim, vertex, owner)
-    lost = np.zeros(len(pairs), dtype=bool)
-    lost[owner[claim[vertex] != owner]] = True
-    return ~lost
+    return flips.disjoint(owner, vertex, len(pairs), n_vertices)
+
+
+def _collapses(
+    vertices: np.ndarray, faces: np.ndarray, slivers: np.ndarray, tolerance: float, refused
+) -> np.ndarray:
+    """Independent collapses (keep, move) of the short edges of ``slivers`` (module doc)."""
+    n = len(vertices)
+    pairs = _short_edges(vertices, faces[slivers], tolerance)
+    pairs = pairs[~np.isin(pairs[:, 0] * n + pairs[:, 1], refused)]
+    if len(pairs) == 0:
+        return pairs
+    adjacency = _adjacency(faces, n)
+    common = np.asarray(adjacency[pairs[:, 0]].multiply(adjacency[pairs[:, 1]]).sum(axis=1))
+    pairs = pairs[common.ravel() == 2]
+    pairs = pairs[_turns_no_face(vertices, faces, pairs)]
+    return pairs[_independent(pairs, adjacency, n)]
 
 
 def remove_slivers(
@@ -105,7 +113,8 @@ def remove_slivers(
     tolerance: float,
     crossing_tol: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The closed mesh with its sliver triangles collapsed away (see the module doc).
+    """The closed mesh with its sliver triangles collapsed or flipped away (see the
+    module doc).
 
     Parameters
     ----------
@@ -114,7 +123,8 @@ def remove_slivers(
     min_angle_deg, min_area
         A face with an angle or an area below these is a sliver.
     tolerance
-        Longest edge collapsed (the farthest any vertex moves).
+        Longest edge collapsed (the farthest any vertex moves), and the most a flip may
+        move the surface.
     crossing_tol
         Tolerance of the triangle–triangle test (distances below it count as touching).
 
@@ -126,24 +136,28 @@ def remove_slivers(
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64).copy()
     n = len(vertices)
-    refused = np.zeros(0, dtype=np.int64)  # collapses undone for a crossing (u * n + v)
+    refused_collapses = refused_flips = np.zeros(0, dtype=np.int64)
     for _ in range(MAX_ROUNDS):
         bad = mesh_checks.sliver_faces(vertices, faces, min_angle_deg, min_area)
         if len(bad) == 0:
             break
-        pairs = _short_edges(vertices, faces[bad], tolerance)
-        pairs = pairs[~np.isin(pairs[:, 0] * n + pairs[:, 1], refused)]
-        if len(pairs) == 0:
-            break
-        adjacency = _adjacency(faces, n)
-        common = np.asarray(adjacency[pairs[:, 0]].multiply(adjacency[pairs[:, 1]]).sum(axis=1))
-        pairs = pairs[common.ravel() == 2]
-        pairs = pairs[_turns_no_face(vertices, faces, pairs)]
-        pairs = pairs[_independent(pairs, adjacency, n)]
-        if len(pairs) == 0:
-            break
+        pairs = _collapses(vertices, faces, bad, tolerance, refused_collapses)
         faces, undone = _collapse(vertices, faces, pairs, crossing_tol)
-        refused = np.union1d(refused, undone[:, 0] * n + undone[:, 1])
+        refused_collapses = np.union1d(refused_collapses, pairs[undone] @ [n, 1])
+        if (~undone).any():
+            bad = mesh_checks.sliver_faces(vertices, faces, min_angle_deg, min_area)
+        flip = flips.sliver_flips(vertices, faces, bad, tolerance, refused_flips)
+        faces, unflipped = _apply_checked(
+            vertices,
+            faces,
+            np.concatenate([flip.face, flip.neighbour]),
+            np.vstack([flip.new_face, flip.new_neighbour]),
+            np.tile(np.arange(len(flip.face)), 2),
+            crossing_tol,
+        )
+        refused_flips = np.union1d(refused_flips, flip.edge[unflipped])
+        if undone.all() and unflipped.all():
+            break
     used, compact = np.unique(faces, return_inverse=True)
     return vertices[used], compact.reshape(-1, 3)
 
@@ -152,27 +166,51 @@ def _collapse(
     vertices: np.ndarray, faces: np.ndarray, pairs: np.ndarray, crossing_tol: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Apply independent collapses (move pairs[:, 1] onto pairs[:, 0]) that make no
-    crossing; return the new faces and the collapses undone."""
+    crossing; return the new faces and a mask of the collapses undone."""
     target = np.arange(len(vertices))
     collapse_of = np.full(len(vertices), -1)
     collapse_of[pairs[:, 1]] = np.arange(len(pairs))
     target[pairs[:, 1]] = pairs[:, 0]
-    moved = target[faces]
     owner = collapse_of[faces].max(axis=1)  # the collapse moving a corner (or -1)
+    rows = np.flatnonzero(owner >= 0)
+    return _apply_checked(vertices, faces, rows, target[faces[rows]], owner[rows], crossing_tol)
+
+
+def _apply_checked(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    rows: np.ndarray,
+    new_rows: np.ndarray,
+    owner: np.ndarray,
+    crossing_tol: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Apply changes (``faces[rows[k]]`` becomes ``new_rows[k]``, a row with two equal
+    corners is dropped, ``owner[k]`` is the change it belongs to), undoing those that
+    make a crossing (up to :data:`_ATTEMPTS` checks); return the faces and a mask of
+    the changes undone."""
+    n_changes = int(owner.max()) + 1 if len(owner) else 0
+    rejected = np.zeros(n_changes, dtype=bool)
     degenerate = (
-        (moved[:, 0] == moved[:, 1]) | (moved[:, 1] == moved[:, 2]) | (moved[:, 2] == moved[:, 0])
+        (new_rows[:, 0] == new_rows[:, 1])
+        | (new_rows[:, 1] == new_rows[:, 2])
+        | (new_rows[:, 2] == new_rows[:, 0])
     )
-    rejected = np.zeros(len(pairs), dtype=bool)
-    for _ in range(_ATTEMPTS):  # undo what made a crossing, and check again
-        keep = (owner < 0) | rejected[np.maximum(owner, 0)]
-        alive = keep | ~degenerate
-        result = np.where(keep[:, None], faces, moved)[alive]
-        changed = np.flatnonzero((~keep)[alive])
-        if len(changed) == 0:
-            return faces, pairs
-        crossing = mesh_checks.self_intersections(vertices, result, crossing_tol, changed)
-        culprits = owner[alive][crossing]
+    for _ in range(_ATTEMPTS):
+        take = ~rejected[owner]
+        if not take.any():
+            break
+        result = faces.copy()
+        result[rows[take]] = new_rows[take]
+        alive = np.ones(len(faces), dtype=bool)
+        alive[rows[take & degenerate]] = False
+        changed = take & ~degenerate
+        moved = (np.cumsum(alive) - 1)[rows[changed]]  # their rows in the result
+        owner_of = np.full(int(alive.sum()), -1)
+        owner_of[moved] = owner[changed]
+        result = result[alive]
+        crossing = mesh_checks.self_intersections(vertices, result, crossing_tol, moved)
+        culprits = owner_of[crossing]
         if not (culprits >= 0).any():
-            return result, pairs[rejected]
+            return result, rejected
         rejected[culprits[culprits >= 0]] = True
-    return faces, pairs
+    return faces, np.ones(n_changes, dtype=bool)
