@@ -190,7 +190,61 @@ def _crossing_flags(
     return bad
 
 
+def _subset_flags(
+    tri: np.ndarray,
+    faces: np.ndarray,
+    subset: np.ndarray,
+    node_low: np.ndarray,
+    node_high: np.ndarray,
+    n_leaves: int,
+    leaf_size: int,
+    is_query: np.ndarray,
+    tol: float,
+) -> np.ndarray:
+    """Mask of the triangles crossing another, for the pairs with a triangle of a small
+    ``subset``: every triangle descends the tree of the subset's triangles (``subset``
+    in leaf order) and is tested against those whose boxes meet its own (each pair of two
+    subset triangles once)."""
+    m, k = tri.shape[0], subset.shape[0]
+    bad = np.zeros(m, dtype=np.bool_)
+    work = np.empty((2, 3))
+    low, high = np.empty(3), np.empty(3)
+    other_low, other_high = np.empty(3), np.empty(3)
+    stack = np.empty(64, dtype=np.int64)
+    for j in range(m):
+        for d in range(3):
+            low[d] = min(tri[j, 0, d], tri[j, 1, d], tri[j, 2, d])
+            high[d] = max(tri[j, 0, d], tri[j, 1, d], tri[j, 2, d])
+        stack[0] = 1
+        top = 1
+        while top > 0:
+            top -= 1
+            node = stack[top]
+            if not _boxes_meet(low, high, node_low[node], node_high[node]):
+                continue
+            if node < n_leaves:
+                stack[top], stack[top + 1] = 2 * node, 2 * node + 1
+                top += 2
+                continue
+            first = (node - n_leaves) * leaf_size
+            for slot in range(first, min(first + leaf_size, k)):
+                i = subset[slot]
+                if i == j or (is_query[j] and j < i):
+                    continue
+                for d in range(3):
+                    other_low[d] = min(tri[i, 0, d], tri[i, 1, d], tri[i, 2, d])
+                    other_high[d] = max(tri[i, 0, d], tri[i, 1, d], tri[i, 2, d])
+                if not _boxes_meet(low, high, other_low, other_high):
+                    continue
+                if _share_vertex(faces, i, j) or not _pair_crosses(tri, i, tri, j, tol, work):
+                    continue
+                bad[i] = True
+                bad[j] = True
+    return bad
+
+
 crossing_flags: Any = None
+subset_flags: Any = None
 pairs_cross: Any = None
 if numba is not None:
     # error_model="numpy": a degenerate triangle's normal is NaN (no crossing), as in numpy.
@@ -204,4 +258,5 @@ if numba is not None:
     _leaf_pair = _inline(_leaf_pair)
     _pair_crosses = _compiled(_pair_crosses)
     crossing_flags = _compiled(_crossing_flags)
+    subset_flags = _compiled(_subset_flags)
     pairs_cross = _compiled(_pairs_cross)

@@ -7,13 +7,11 @@ proposed only if
 
 * the surface stays a closed 2-manifold: the neighbour exists, c ≠ d and the edge cd
   is not already there;
-* the surface moves by at most the tolerance: both pairs of triangles lie in the
-  tetrahedron (a, b, c, d). As ab is the longest edge, the foot of c on the line ab is
-  inside the segment, so c is within its height h over ab of the triangle abd, and by
-  convexity every point of the tetrahedron is within h of abd (new to old surface); the
-  new triangles cover the projection of abd but for a strip of width h along ab, so
-  the old surface is within 2h of the new one: 2h must not exceed the tolerance;
-* nothing folds: both new triangles face the way the neighbour faced (and each other);
+* nothing folds and the surface moves by at most the tolerance: all four triangles face
+  the direction "up" of the old pair's mean normal, so both pairs are graphs over the
+  same region of the plane normal to it (bounded by the loop a c b d); the distance
+  between them is then at most the spread of a, b, c, d along "up", which must not
+  exceed the tolerance;
 * the pair gets better: the smallest angle of the two new triangles exceeds that of the
   two old ones (so repeated rounds end).
 
@@ -26,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
 
 from scarlet_exact.mesh_checks import triangle_shape
 
@@ -53,6 +52,12 @@ def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("pd,pd->p", u, v)
 
 
+def _triple_keys(triangles: np.ndarray) -> np.ndarray:
+    """One key per triangle's vertex set (whatever the order of its corners)."""
+    ordered = np.ascontiguousarray(np.sort(triangles, axis=1), dtype=np.int64)
+    return ordered.view(np.dtype((np.void, 24))).ravel()
+
+
 def _find(sorted_keys: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions of ``keys`` in ``sorted_keys``, and whether each is there."""
     position = np.searchsorted(sorted_keys, keys).clip(max=len(sorted_keys) - 1)
@@ -70,22 +75,19 @@ def disjoint(owner: np.ndarray, vertex: np.ndarray, n_changes: int, n_vertices: 
     return ~lost
 
 
-def sliver_flips(
+def _proposals(
     vertices: np.ndarray,
     faces: np.ndarray,
-    slivers: np.ndarray,
+    face: np.ndarray,
+    k: np.ndarray,
     tolerance: float,
-    refused: np.ndarray,
-) -> Flips:
-    """Independent flips of the longest edges of the triangles ``slivers`` (see the
-    module doc), leaving out the edges keyed in ``refused``."""
+    refused,
+):
+    """Flips of edge k (corner k to k + 1) of each ``faces[face]`` that keep the surface a
+    2-manifold, fold nothing and move it by at most ``tolerance`` (module doc): the
+    flips, a mask of the allowed ones, and the smallest-angle sines before and after."""
     n = np.int64(len(vertices))
-    corner = faces[slivers]
-    tri = vertices[corner]
-    lengths = np.linalg.norm(np.roll(tri, -1, axis=1) - tri, axis=2)  # edge k: k -> k+1
-    k = np.argmax(lengths, axis=1)
-    row = np.arange(len(slivers))
-    a, b, c = corner[row, k], corner[row, (k + 1) % 3], corner[row, (k + 2) % 3]
+    a, b, c = faces[face, k], faces[face, (k + 1) % 3], faces[face, (k + 2) % 3]
     directed = (faces * n + np.roll(faces, -1, axis=1)).reshape(-1)
     order = np.argsort(directed)
     known = directed[order]
@@ -95,24 +97,152 @@ def sliver_flips(
     edge = np.minimum(a, b) * n + np.maximum(a, b)
     ok = found & (c != d) & ~_find(known, c * n + d)[1] & ~_find(known, d * n + c)[1]
     ok &= ~np.isin(edge, refused)
-    ab, ac = vertices[b] - vertices[a], vertices[c] - vertices[a]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        height = np.linalg.norm(np.cross(ab, ac), axis=1) / np.linalg.norm(ab, axis=1)
-    ok &= 2.0 * height <= tolerance
     new_face, new_neighbour = np.column_stack([c, a, d]), np.column_stack([d, b, c])
-    reference = face_normals(vertices, faces[neighbour])
-    normal_1, normal_2 = face_normals(vertices, new_face), face_normals(vertices, new_neighbour)
-    ok &= (_dot(normal_1, reference) > 0) & (_dot(normal_2, reference) > 0)
-    ok &= _dot(normal_1, normal_2) > 0
-    old = np.minimum(triangle_shape(tri)[0], triangle_shape(vertices[faces[neighbour]])[0])
-    new = np.minimum(
-        triangle_shape(vertices[new_face])[0], triangle_shape(vertices[new_neighbour])[0]
+    triangles = [faces[face], faces[neighbour], new_face, new_neighbour]
+    normals = [face_normals(vertices, t) for t in triangles]
+    up = normals[0] + normals[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up /= np.linalg.norm(up, axis=1, keepdims=True)
+    for normal in normals:  # all four are graphs over one region of the plane normal to up
+        ok &= _dot(normal, up) > 0
+    level = np.column_stack([_dot(vertices[v], up) for v in (a, b, c, d)])
+    ok &= np.ptp(level, axis=1) <= tolerance  # the most the surface moves along up
+    old, new = (
+        np.minimum(triangle_shape(vertices[t1])[0], triangle_shape(vertices[t2])[0])
+        for t1, t2 in (triangles[:2], triangles[2:])
     )
+    flips = Flips(face, neighbour, new_face, new_neighbour, edge)
+    return flips, np.column_stack([a, b, c, d]), ok, old, new
+
+
+def _independent_flips(flips: Flips, quad, chosen: np.ndarray, n_vertices: int) -> Flips:
+    """The flips ``chosen`` (in order of priority) that share no vertex."""
+    owner = np.repeat(np.arange(len(chosen)), 4)
+    chosen = chosen[disjoint(owner, quad[chosen].reshape(-1), len(chosen), n_vertices)]
+    return Flips(*(getattr(flips, name)[chosen] for name in Flips.__dataclass_fields__))
+
+
+def merge(first: Flips, second: Flips, n_vertices: int) -> Flips:
+    """The flips of ``first`` and those of ``second`` sharing no vertex with them."""
+    both = Flips(
+        *(
+            np.concatenate([getattr(first, k), getattr(second, k)])
+            for k in Flips.__dataclass_fields__
+        )
+    )
+    quad = np.column_stack([both.new_face, both.new_neighbour[:, 1:2]])  # c, a, d, b
+    return _independent_flips(both, quad, np.arange(len(both.face)), n_vertices)
+
+
+def sliver_flips(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    slivers: np.ndarray,
+    tolerance: float,
+    refused: np.ndarray,
+) -> Flips:
+    """Independent flips of the longest edges of the triangles ``slivers`` that make the
+    pair better (see the module doc), leaving out the edges keyed in ``refused``."""
+    tri = vertices[faces[slivers]]
+    k = np.argmax(np.linalg.norm(np.roll(tri, -1, axis=1) - tri, axis=2), axis=1)
+    flips, quad, ok, old, new = _proposals(vertices, faces, slivers, k, tolerance, refused)
     ok &= new > old
     chosen = np.flatnonzero(ok)[np.argsort(old[ok], kind="stable")]  # worst first
-    quad = np.column_stack([a, b, c, d])[chosen]
-    owner = np.repeat(np.arange(len(chosen)), 4)
-    chosen = chosen[disjoint(owner, quad.reshape(-1), len(chosen), int(n))]
-    return Flips(
-        slivers[chosen], neighbour[chosen], new_face[chosen], new_neighbour[chosen], edge[chosen]
+    return _independent_flips(flips, quad, chosen, len(vertices))
+
+
+def unblocking_flips(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    blocked: np.ndarray,
+    tolerance: float,
+    refused: np.ndarray,
+    min_sine: float,
+) -> Flips:
+    """Independent flips that open blocked collapses: for each edge (u, w) of ``blocked``
+    whose ends have a third common neighbour x (the triangle u w x not being a face, the
+    collapse would pinch the surface), a flip of edge ux or wx, so that x is no longer a
+    common neighbour. Flips making a triangle with a smaller angle sine than
+    ``min_sine`` are left out."""
+    n = np.int64(len(vertices))
+    start = faces.reshape(-1)
+    end = np.roll(faces, -1, axis=1).reshape(-1)
+    directed = start * n + end
+    order = np.argsort(directed)
+    known = directed[order]
+    neighbours = coo_matrix(
+        (np.ones(len(start), dtype=np.int8), (start, end)), (len(vertices),) * 2
+    ).tocsr()
+    common = neighbours[blocked[:, 0]].multiply(neighbours[blocked[:, 1]]).tocoo()
+    u, w, x = blocked[common.row, 0], blocked[common.row, 1], common.col
+    # x is an opposite corner of edge uw when u w x is a face.
+    beside = np.isin(_triple_keys(np.column_stack([u, w, x])), _triple_keys(faces))
+    u, w, x = u[~beside], w[~beside], x[~beside]
+    ends = np.concatenate([np.column_stack([u, x]), np.column_stack([w, x])])
+    position, found = _find(known, ends[:, 0] * n + ends[:, 1])
+    corner = order[position[found]]
+    flips, quad, ok, _, new = _proposals(
+        vertices, faces, corner // 3, corner % 3, tolerance, refused
     )
+    ok &= new >= min_sine
+    chosen = np.flatnonzero(ok)[np.argsort(-new[ok], kind="stable")]  # best first
+    return _independent_flips(flips, quad, chosen, len(vertices))
+
+
+@dataclass(frozen=True)
+class Removals:
+    """Independent removals of vertices of valence 3: the three faces ``faces[fan]``
+    (F, 3) around each are replaced by the one face ``new_face`` (F, 3) on its ring."""
+
+    vertex: np.ndarray
+    fan: np.ndarray
+    new_face: np.ndarray
+
+
+def valence3_removals(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    slivers: np.ndarray,
+    tolerance: float,
+    refused: np.ndarray,
+) -> Removals:
+    """Independent removals of the valence-3 vertices on or next to the triangles
+    ``slivers`` (a valence-3 vertex beside an edge blocks its collapse: the edge's ends
+    would keep three common neighbours), leaving out the vertices in ``refused``.
+
+    A removal is made only if the ring's triangle (p, q, r) is not a face already (the
+    surface stays a 2-manifold), none of the three faces turns over against it, and the
+    vertex is within ``tolerance`` of its plane: the three faces and the new one bound
+    a tetrahedron whose every point lies within that distance of the new face, which the
+    fan covers (nothing folds).
+    """
+    n = len(vertices)
+    incidence = coo_matrix(
+        (
+            np.ones(faces.size, dtype=np.int8),
+            (faces.reshape(-1), np.repeat(np.arange(len(faces)), 3)),
+        ),
+        (n, len(faces)),
+    ).tocsr()
+    valence = np.diff(incidence.indptr)  # faces around a vertex = its valence (closed)
+    near = np.unique(faces[incidence[faces[slivers].reshape(-1)].tocoo().col])
+    vertex = np.setdiff1d(near[valence[near] == 3], refused)
+    fan = incidence[vertex].tocoo()
+    fan = fan.col[np.argsort(fan.row, kind="stable")].reshape(-1, 3)
+    rotate = np.argmax(faces[fan] == vertex[:, None, None], axis=2)  # where the vertex sits
+    p = faces[fan, (rotate + 1) % 3]  # each face is (vertex, p, q): the ring p -> q
+    q0 = faces[fan[:, 0], (rotate[:, 0] + 2) % 3]
+    new_face = np.column_stack([p[:, 0], q0, p[:, 1] + p[:, 2] - q0])  # the third: p1 + p2 - q0
+    ok = ~np.isin(_triple_keys(new_face), _triple_keys(faces))
+    normal = face_normals(vertices, new_face)
+    for k in range(3):
+        ok &= _dot(face_normals(vertices, faces[fan[:, k]]), normal) > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        height = np.abs(_dot(vertices[vertex] - vertices[new_face[:, 0]], normal))
+        height /= np.linalg.norm(normal, axis=1)
+    ok &= height <= tolerance
+    chosen = np.flatnonzero(ok)
+    group = np.column_stack([vertex, new_face])[chosen]
+    owner = np.repeat(np.arange(len(chosen)), 4)
+    chosen = chosen[disjoint(owner, group.reshape(-1), len(chosen), n)]
+    return Removals(vertex[chosen], fan[chosen], new_face[chosen])

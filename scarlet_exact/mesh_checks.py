@@ -22,6 +22,10 @@ from scipy.sparse.csgraph import connected_components
 
 from scarlet_exact import compiled_crossings, crossings
 
+#: A subset of fewer than 1 / SMALL_SUBSET of the faces is checked by descending a tree of
+#: the subset alone with every face (compiled path), not by a tree of all faces.
+SMALL_SUBSET = 20
+
 
 def stl_surface(
     vertices: np.ndarray, faces: np.ndarray
@@ -218,13 +222,28 @@ def self_intersections(
     is_query[slice(None) if subset is None else np.asarray(subset, dtype=np.int64)] = True
     if len(tri) < 2 or not is_query.any():
         return np.zeros(0, dtype=np.int64)
-    tree = crossings.box_tree(*crossings.triangle_boxes(tri))
     if compiled is None:
         compiled = compiled_crossings.AVAILABLE
+    if compiled and not compiled_crossings.AVAILABLE:
+        raise RuntimeError("the compiled crossing check needs numba (pip install numba)")
+    if compiled and is_query.sum() * SMALL_SUBSET < len(tri):
+        subset = np.flatnonzero(is_query)
+        tree = crossings.box_tree(*crossings.triangle_boxes(tri[subset]))
+        bad = compiled_crossings.subset_flags(
+            tri,
+            tri_index,
+            subset[tree.order],
+            tree.low,
+            tree.high,
+            tree.n_leaves,
+            crossings.LEAF_SIZE,
+            is_query,
+            tol,
+        )
+        return np.flatnonzero(bad)
+    tree = crossings.box_tree(*crossings.triangle_boxes(tri))
     if not compiled:
         return np.flatnonzero(crossings.crossing_faces_numpy(tri, tri_index, tree, is_query, tol))
-    if not compiled_crossings.AVAILABLE:
-        raise RuntimeError("the compiled crossing check needs numba (pip install numba)")
     active = crossings.active_nodes(tree, is_query)
     bad = compiled_crossings.crossing_flags(
         tri,

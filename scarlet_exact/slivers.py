@@ -92,17 +92,19 @@ def _independent(pairs: np.ndarray, adjacency: csr_matrix, n_vertices: int) -> n
 def _collapses(
     vertices: np.ndarray, faces: np.ndarray, slivers: np.ndarray, tolerance: float, refused
 ) -> np.ndarray:
-    """Independent collapses (keep, move) of the short edges of ``slivers`` (module doc)."""
+    """Independent collapses (keep, move) of the short edges of ``slivers`` (module doc),
+    and the short edges whose collapse the link condition blocks."""
     n = len(vertices)
     pairs = _short_edges(vertices, faces[slivers], tolerance)
     pairs = pairs[~np.isin(pairs[:, 0] * n + pairs[:, 1], refused)]
     if len(pairs) == 0:
-        return pairs
+        return pairs, pairs
     adjacency = _adjacency(faces, n)
     common = np.asarray(adjacency[pairs[:, 0]].multiply(adjacency[pairs[:, 1]]).sum(axis=1))
+    blocked = pairs[common.ravel() > 2]
     pairs = pairs[common.ravel() == 2]
     pairs = pairs[_turns_no_face(vertices, faces, pairs)]
-    return pairs[_independent(pairs, adjacency, n)]
+    return pairs[_independent(pairs, adjacency, n)], blocked
 
 
 def remove_slivers(
@@ -136,17 +138,23 @@ def remove_slivers(
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64).copy()
     n = len(vertices)
-    refused_collapses = refused_flips = np.zeros(0, dtype=np.int64)
+    refused_collapses = refused_flips = refused_vertices = np.zeros(0, dtype=np.int64)
     for _ in range(MAX_ROUNDS):
         bad = mesh_checks.sliver_faces(vertices, faces, min_angle_deg, min_area)
         if len(bad) == 0:
             break
-        pairs = _collapses(vertices, faces, bad, tolerance, refused_collapses)
+        pairs, blocked = _collapses(vertices, faces, bad, tolerance, refused_collapses)
         faces, undone = _collapse(vertices, faces, pairs, crossing_tol)
         refused_collapses = np.union1d(refused_collapses, pairs[undone] @ [n, 1])
         if (~undone).any():
             bad = mesh_checks.sliver_faces(vertices, faces, min_angle_deg, min_area)
         flip = flips.sliver_flips(vertices, faces, bad, tolerance, refused_flips)
+        if (~undone).any():  # the blocked edges may have changed: open them next round
+            blocked = blocked[:0]
+        unblock = flips.unblocking_flips(
+            vertices, faces, blocked, tolerance, refused_flips, np.sin(np.radians(min_angle_deg))
+        )
+        flip = flips.merge(flip, unblock, len(vertices))
         faces, unflipped = _apply_checked(
             vertices,
             faces,
@@ -156,7 +164,24 @@ def remove_slivers(
             crossing_tol,
         )
         refused_flips = np.union1d(refused_flips, flip.edge[unflipped])
-        if undone.all() and unflipped.all():
+        if (~unflipped).any():
+            bad = mesh_checks.sliver_faces(vertices, faces, min_angle_deg, min_area)
+        removal = flips.valence3_removals(vertices, faces, bad, tolerance, refused_vertices)
+        faces, kept = _apply_checked(
+            vertices,
+            faces,
+            removal.fan.reshape(-1),
+            # The first face of each fan becomes the new face; the other two (given
+            # equal corners) are dropped.
+            np.stack(
+                [removal.new_face, removal.new_face[:, [0, 0, 0]], removal.new_face[:, [0, 0, 0]]],
+                axis=1,
+            ).reshape(-1, 3),
+            np.repeat(np.arange(len(removal.vertex)), 3),
+            crossing_tol,
+        )
+        refused_vertices = np.union1d(refused_vertices, removal.vertex[kept])
+        if undone.all() and unflipped.all() and kept.all():
             break
     used, compact = np.unique(faces, return_inverse=True)
     return vertices[used], compact.reshape(-1, 3)

@@ -122,6 +122,12 @@ def test_kernel_and_numpy_paths_find_the_same_faces() -> None:
     numpy_part = self_intersections(mesh.vertices, mesh.faces, TOL, subset, compiled=False)
     kernel_part = self_intersections(mesh.vertices, mesh.faces, TOL, subset, compiled=True)
     assert np.array_equal(kernel_part, numpy_part)
+    small = np.arange(0, len(mesh.faces), 50)  # checked by the subset's own tree
+    assert len(small) * 20 < len(mesh.faces)
+    assert np.array_equal(
+        self_intersections(mesh.vertices, mesh.faces, TOL, small, compiled=True),
+        self_intersections(mesh.vertices, mesh.faces, TOL, small, compiled=False),
+    )
     # Pairs with a face of the subset: each such face found, and only crossing faces.
     assert np.isin(subset[np.isin(subset, numpy_path)], numpy_part).all()
     assert np.isin(numpy_part, numpy_path).all() and len(numpy_part) < len(numpy_path)
