@@ -102,12 +102,13 @@ def _pairs_cross(first: np.ndarray, second: np.ndarray, tol: float) -> np.ndarra
     return out
 
 
-def _share_vertex(faces: np.ndarray, i: int, j: int) -> bool:
+def _share_edge(faces: np.ndarray, i: int, j: int) -> bool:
+    """Whether faces i and j share two vertices (an edge)."""
+    shared = 0
     for k in range(3):
         for m in range(3):
-            if faces[i, k] == faces[j, m]:
-                return True
-    return False
+            shared += faces[i, k] == faces[j, m]
+    return shared >= 2
 
 
 def _boxes_meet(low_a: np.ndarray, high_a: np.ndarray, low_b: np.ndarray, high_b: np.ndarray):
@@ -133,7 +134,7 @@ def _leaf_pair(mesh, tol, bad, work, other_low, other_high, slots_a, slots_b) ->
                 continue
             if not _boxes_meet(box_low[si], box_high[si], box_low[sj], box_high[sj]):
                 continue
-            if _share_vertex(faces, i, j) or not _pair_crosses(tri, i, tri, j, tol, work):
+            if _share_edge(faces, i, j) or not _pair_crosses(tri, i, tri, j, tol, work):
                 continue
             bad[i] = True
             bad[j] = True
@@ -236,7 +237,7 @@ def _subset_flags(
                     other_high[d] = max(tri[i, 0, d], tri[i, 1, d], tri[i, 2, d])
                 if not _boxes_meet(low, high, other_low, other_high):
                     continue
-                if _share_vertex(faces, i, j) or not _pair_crosses(tri, i, tri, j, tol, work):
+                if _share_edge(faces, i, j) or not _pair_crosses(tri, i, tri, j, tol, work):
                     continue
                 bad[i] = True
                 bad[j] = True
@@ -253,7 +254,7 @@ if numba is not None:
     _plane_distances = _inline(_plane_distances)
     _pierces = _inline(_pierces)
     _span = _inline(_span)
-    _share_vertex = _inline(_share_vertex)
+    _share_edge = _inline(_share_edge)
     _boxes_meet = _inline(_boxes_meet)
     _leaf_pair = _inline(_leaf_pair)
     _pair_crosses = _compiled(_pair_crosses)

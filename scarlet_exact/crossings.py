@@ -15,7 +15,8 @@ Works on the triangle arrays alone (no mesh library), in float64 with a toleranc
   plane, then the intervals both cover on the line where the planes meet. A pair
   crosses only where both triangles pierce the other's plane by more than ``tol`` and
   the intervals overlap by more than ``tol``; nearer than that they touch. Pairs
-  sharing a vertex (neighbours in the mesh) are not tested.
+  sharing an edge are not tested (they meet along it); pairs sharing one vertex are
+  (the vertex lies on both planes, so they cross only if they overlap beyond it).
 
 Two implementations give the same answer: the pure-numpy path (the reference: node pairs
 descended a level at a time in batches of at most :data:`NODE_BATCH`, candidate pairs
@@ -182,14 +183,14 @@ def candidate_pairs(
     is_query: np.ndarray,
 ) -> Iterator[np.ndarray]:
     """Pairs of triangles, one of them a query, whose boxes overlap and which share no
-    vertex, each unordered pair once, in batches (the numpy broad phase).
+    edge, each unordered pair once, in batches (the numpy broad phase).
 
     Parameters
     ----------
     tree, low, high
         The tree and the triangles' boxes.
     faces
-        (M, 3) vertex indices (pairs sharing one are left out).
+        (M, 3) vertex indices (pairs sharing two, an edge, are left out).
     is_query
         (M,) mask of the triangles whose pairs are wanted.
 
@@ -209,8 +210,8 @@ def candidate_pairs(
                 slot_low[slot_a], slot_high[slot_a], slot_low[slot_b], slot_high[slot_b]
             )
             first, second = first[keep], second[keep]
-            shared = (faces[first][:, :, None] == faces[second][:, None, :]).any(axis=(1, 2))
-            yield np.column_stack([first[~shared], second[~shared]])
+            shared = (faces[first][:, :, None] == faces[second][:, None, :]).sum(axis=(1, 2))
+            yield np.column_stack([first[shared < 2], second[shared < 2]])
 
 
 def _paired_slots(

@@ -9,7 +9,7 @@ the triangle arrays as the STL stores them.
 * :func:`bodies`: connected bodies (faces joined by shared edges), as slicers count
   them, and the number of handles.
 * :func:`sliver_faces`: triangles with an angle or an area below a threshold.
-* :func:`self_intersections`: faces that cross a non-adjacent face, by a float64
+* :func:`self_intersections`: faces that cross a face they share no edge with, by a float64
   triangle–triangle test with a tolerance over candidate pairs from a tree of
   axis-aligned boxes (:mod:`scarlet_exact.crossings`).
 """
@@ -192,7 +192,7 @@ def self_intersections(
     subset: np.ndarray | None = None,
     compiled: bool | None = None,
 ) -> np.ndarray:
-    """Indices of the faces that cross another face sharing no vertex with them.
+    """Indices of the faces that cross another face sharing no edge with them.
 
     A box-tree broad phase and a float64 triangle–triangle test with a tolerance
     (:mod:`scarlet_exact.crossings`), compiled when numba is installed.

@@ -2,22 +2,28 @@
 
 Where a neck's ball cuts a particle face, the union's new vertices (on the intersection
 curve) can fall very close to an old vertex or edge: triangles with a tiny angle or area
-that a strict mesh checker re-orients or flags. They are removed by edge collapses, each
-moving one vertex onto a neighbour less than the surface tolerance away, in rounds of
-collapses that share no vertex ring (so each round is applied at once, vectorised):
+that a strict mesh checker re-orients or flags. Each round applies, at once (vectorised),
+sets of changes that share no vertex (ring), each moving the surface by less than the
+tolerance:
 
-* a collapse of edge (u, v) keeps u and moves v onto it; the two faces on the edge vanish;
-* it is allowed only if u and v have exactly two common neighbours (the link condition:
-  the surface stays a closed 2-manifold), the edge is no longer than the given limit (no
-  vertex moves farther), and no face around v turns over (its normal keeps a positive
-  dot product with the old one); collapses that fail are left out before the rounds'
-  independent sets are chosen (shortest edges first);
-* after each round the changed faces are tested for crossings with the independent
-  triangle–triangle test (:func:`scarlet_exact.mesh_checks.self_intersections`), and the
-  collapses that made one are undone (and not tried again).
+* **edge collapses** of the short edges of slivers (:func:`_collapses`): edge (u, v)
+  keeps u and moves v onto it, the two faces on the edge vanish; allowed only if u and v
+  have exactly two common neighbours (the link condition: the surface stays a closed
+  2-manifold), the edge is no longer than the tolerance, and no face around v turns over;
+* **edge flips** (:mod:`scarlet_exact.flips`): the longest edge of a "cap" (an angle
+  near 180°, no short edge) when the pair gets better, and edges whose flip opens a
+  collapse the link condition blocked;
+* **vertex removals**: a vertex of valence 3 next to a sliver, whose three faces become
+  one (it blocks collapses of the edges beside it).
 
-On the neck seams of a 101-particle aggregate at 40 mm (f = 0.4 mm) this leaves 65 of
-5,658 slivers, with the volume unchanged to 1e-5 and no crossing.
+After each set the changed faces are tested for crossings with the independent
+triangle–triangle test (:func:`scarlet_exact.mesh_checks.self_intersections`), and the
+changes that made one are undone (and not tried again). Rounds go on until no change is
+left; the slivers that remain are blocked (every change would cross a face, pinch the
+surface or move it too far).
+
+On the neck seams of a 101-particle aggregate at 40 mm (f = 0.4 mm) this leaves 18 of
+5,952 slivers; on 27Sk21 loose (750 particles) at 50 mm, see the export notes.
 """
 
 from __future__ import annotations

@@ -87,14 +87,14 @@ def _two_spheres(subdivisions: int = 3) -> trimesh.Trimesh:
 
 
 def _brute_force(mesh: trimesh.Trimesh) -> np.ndarray:
-    """Every pair of faces sharing no vertex, tested with the reference test."""
+    """Every pair of faces sharing no edge, tested with the reference test."""
     faces = np.asarray(mesh.faces)
     tri = np.asarray(mesh.vertices)[faces]
     i, j = np.triu_indices(len(faces), 1)
     bad = np.zeros(len(faces), dtype=bool)
     for part in np.array_split(np.arange(len(i)), 40):
         a, b = i[part], j[part]
-        apart = ~(faces[a][:, :, None] == faces[b][:, None, :]).any(axis=(1, 2))
+        apart = (faces[a][:, :, None] == faces[b][:, None, :]).sum(axis=(1, 2)) < 2
         a, b = a[apart], b[apart]
         hit = crossings.crossing(tri[a], tri[b], TOL)
         bad[a[hit]] = bad[b[hit]] = True
@@ -131,6 +131,28 @@ def test_kernel_and_numpy_paths_find_the_same_faces() -> None:
     # Pairs with a face of the subset: each such face found, and only crossing faces.
     assert np.isin(subset[np.isin(subset, numpy_path)], numpy_part).all()
     assert np.isin(numpy_part, numpy_path).all() and len(numpy_part) < len(numpy_path)
+
+
+def test_faces_sharing_a_vertex_cross_only_beyond_it() -> None:
+    # A fan around vertex 0 with one face folded back through its neighbour's neighbour.
+    vertices = np.array(
+        [
+            [0, 0, 0],
+            [1, 0, 0],
+            [0, 1, 0],
+            [-1, 0, 0],
+            [0, -1, 0],
+            [0.5, 0.4, -0.3],
+            [0.3, 0.5, 0.4],
+        ],
+        dtype=float,
+    )
+    flat = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]])
+    folded = np.vstack([flat, [[0, 5, 6]]])  # shares only vertex 0 with the fan, pierces (0, 1, 2)
+    for use_kernel in [False] + [True] * compiled_crossings.AVAILABLE:
+        assert len(self_intersections(vertices, flat, TOL, compiled=use_kernel)) == 0
+        found = self_intersections(vertices, folded, TOL, compiled=use_kernel)
+        assert found.tolist() == [0, 4]
 
 
 def test_a_closed_mesh_and_separate_bodies_do_not_cross() -> None:
