@@ -1,6 +1,6 @@
 """The optional compiler (numba) for the project's compiled kernels.
 
-When numba is installed (``pip install "scarlet[fast]"``), :func:`compiled` compiles a
+When numba is installed (``pip install "scarlet-aggregates[fast]"``), :func:`compiled` compiles a
 kernel written in plain Python; without it (or with ``SCARLET_NO_JIT=1`` set) it gives
 ``None`` and the callers run their pure-numpy reference paths, which the compiled
 kernels are tested against.
