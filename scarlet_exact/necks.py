@@ -24,7 +24,8 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull, cKDTree
 
-from scarlet_exact.proximity import PlacedSurface, closest_points
+from scarlet_exact.proximity import PlacedSurface, TreeCache, closest_points
+from scarlet_exact.union import morton_order
 
 
 def _unit_ball() -> np.ndarray:
@@ -36,6 +37,9 @@ def _unit_ball() -> np.ndarray:
 
 
 _BALL = _unit_ball()
+#: Triangles a neck adds to the union: its capsule (about 86) and the cuts it makes in
+#: the particle faces (measured 150 to 157 in all on 27Sk21 loose, 750 and 5,210).
+NECK_TRIANGLES = 160
 
 
 @dataclass(frozen=True)
@@ -81,6 +85,7 @@ def find_necks(
     contacts: set[tuple[int, int]],
     bond: float,
     min_diameter: float,
+    trees: TreeCache | None = None,
 ) -> list[Neck]:
     """The necks of an aggregate: recorded contacts and every pair closer than its neck.
 
@@ -99,19 +104,32 @@ def find_necks(
         necks at all.
     min_diameter
         Smallest neck diameter (the printer's minimum feature, in model units).
+    trees
+        Where the surfaces' FCL trees are kept (default: a new :class:`TreeCache`).
+
+    Returns
+    -------
+    list of Neck
+        Sorted by particle pair.
     """
     if bond <= 0.0:
         return []
     own = np.maximum(bond * np.asarray(sizes, dtype=float), min_diameter)
-    wanted = {pair: np.inf for pair in contacts}
-    for i, j in near_pairs(surfaces, own):
-        wanted.setdefault((i, j), float(min(own[i], own[j])))
+    pairs = sorted(contacts | near_pairs(surfaces, own))
+    if not pairs:
+        return []
+    # Visit the pairs along a Z-order curve, so that the trees of neighbours are reused.
+    rank = np.empty(len(surfaces), dtype=np.int64)
+    rank[morton_order(np.array([s.centre for s in surfaces]))] = np.arange(len(surfaces))
+    index = np.array(pairs)
+    visit = np.lexsort((rank[index].max(axis=1), rank[index].min(axis=1)))
+    trees = trees or TreeCache()
     necks = []
-    for (i, j), search in sorted(wanted.items()):
-        found = closest_points(
-            surfaces[i], surfaces[j], search, source=f"{labels[i]} / {labels[j]}"
+    for i, j in index[visit].tolist():
+        gap, point_i, point_j = closest_points(
+            surfaces[i], surfaces[j], trees, source=f"{labels[i]} / {labels[j]}"
         )
-        if found is not None:
-            _, point_i, point_j = found
-            necks.append(Neck(i, j, point_i, point_j, float(min(own[i], own[j]))))
-    return necks
+        diameter = float(min(own[i], own[j]))
+        if (i, j) in contacts or gap <= diameter:
+            necks.append(Neck(i, j, point_i, point_j, diameter))
+    return sorted(necks, key=lambda neck: (neck.i, neck.j))

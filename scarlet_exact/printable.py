@@ -8,17 +8,22 @@ Steps, all driven by the print scale s (mm per model unit) and the printer's min
 feature f (mm):
 
 1. **Detail.** Each particle mesh is simplified by manifold3d (a subset of its vertices,
-   every surface moved by less than the tolerance) to ε = f / 20 at print scale: a
-   deviation twenty times below the smallest printable feature, below any slicer's layer
-   and nozzle resolution, so no faceting shows, while a 27Sk21 aggregate at 50 mm drops
-   from 5,120 to a few hundred triangles per particle. One simplified copy is kept per
-   shape and tolerance level (levels a factor √2 apart), shared by its placements.
+   every surface moved by less than the tolerance) to ε = f / 10 at print scale: 0.04 mm
+   for a 0.4 mm nozzle, a tenth of the narrowest printed line and a quarter of a 0.15 mm
+   layer; 0.01 mm for a 0.1 mm resin printer, below its 0.035–0.05 mm pixel. No faceting
+   a printer can reproduce shows, and the file is half that of ε = f / 20 (27Sk21 loose,
+   750 particles at 50 mm: 0.29 M particle triangles instead of 0.64 M; 5,210: 1.0 M
+   instead of 2.2 M; the union and the checks scale with them). A particle close to the
+   minimum feature keeps about a hundred triangles. One simplified copy is kept per
+   shape and tolerance level (levels a factor √2 apart, the finer one taken), shared by
+   its placements.
 2. **Necks.** Every recorded contact, and any pair closer than its neck, gets a capsule
    of diameter max(bond × smaller maximum length, f / s) (:mod:`scarlet_exact.necks`),
    with s taken as small as the necks could make it (they may widen the bounding box).
 3. **Union** in spatial pieces of bounded size (:mod:`scarlet_exact.union`), with its
-   memory estimated first; the particles first (the solid), then the necks (the bond
-   volume is the difference).
+   memory estimated first (:func:`scarlet_exact.union.check_memory`: the union's own
+   peak, or the solid held while the checks below run, whichever is larger); the
+   particles first (the solid), then the necks (the bond volume is the difference).
 4. **Slivers** (triangles with an angle < 1° or an area < (f/20)², left where necks cut
    particle faces) are collapsed away by :mod:`scarlet_exact.slivers` (no vertex moves
    more than f / 10, every collapse re-checked for crossings); the few it cannot remove
@@ -47,14 +52,17 @@ from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.print_target import PrintTarget
 from scarlet.shapes.shape import Shape, feret_diameter
 from scarlet_exact import mesh_checks
-from scarlet_exact.necks import Neck, find_necks
+from scarlet_exact.necks import NECK_TRIANGLES, Neck, find_necks
 from scarlet_exact.print_files import can_write_3mf, write_3mf, write_stl
 from scarlet_exact.proximity import PlacedSurface, Surface
 from scarlet_exact.slivers import remove_slivers
 from scarlet_exact.union import check_memory, unite
 
-#: Surface tolerance of the simplification and clean-up, as a fraction of the minimum
-#: feature (also the sliver-area scale of the checks: area < (f / 20)²).
+#: Surface tolerance of the simplification, as a fraction of the minimum feature (see
+#: the module doc).
+DETAIL_FRACTION = 1.0 / 10.0
+#: Surface tolerance of the clean-up, as a fraction of the minimum feature (also the
+#: sliver-area scale of the checks: area < (f / 20)²).
 TOLERANCE_FRACTION = 1.0 / 20.0
 #: Longest edge collapsed to remove a sliver, as a fraction of the minimum feature (the
 #: most a vertex moves; slivers by area have edges up to about 1.5 (f / 20)).
@@ -63,6 +71,10 @@ COLLAPSE_FRACTION = 1.0 / 10.0
 MIN_ANGLE_DEG = 1.0
 #: Simplification tolerance levels per factor 2 (shared copies per shape).
 _LEVELS_PER_OCTAVE = 2
+#: Peak bytes per triangle of the phases after the union (the mesh copied out, sliver
+#: removal, the checks, the files), on top of the united solid they hold. Measured
+#: with the checks of this version: 2,300 B per triangle (27Sk21 loose, 750 particles).
+LATER_BYTES_PER_TRIANGLE = 2300
 
 PRINT_STL = "aggregate_print.stl"
 PRINT_3MF = "aggregate_print.3mf"
@@ -258,6 +270,38 @@ def _stats(values: np.ndarray) -> dict[str, float | int]:
     }
 
 
+def _bonded(
+    meshes: Mapping[Any, tuple[manifold3d.Manifold, float]],
+    hulls: Mapping[Any, np.ndarray],
+    items: Sequence[_Item],
+    contacts: set[tuple[int, int]],
+    bond: float,
+    target: PrintTarget,
+) -> tuple[list[_Base], list[PlacedSurface], list[Neck]]:
+    """Steps 1 and 2 of the module doc: each particle's simplified mesh, its placed
+    surface, and the necks."""
+    extent, _ = _extent(items, hulls)
+    first_scale = target.scale(extent)
+    tolerance = DETAIL_FRACTION * target.min_feature_mm / first_scale
+    sizes = np.array([item.size for item in items])
+    # The necks may widen the box a little; size them for the scale it can shrink to.
+    widest = max(target.min_feature_mm / first_scale, bond * float(sizes.max()))
+    min_neck = target.min_feature_mm / target.scale(extent + widest)
+
+    bases = _Bases(meshes)
+    with progress.task("simplifying meshes", total=1, unit="step") as bar:
+        placed = [bases.get(item.key, tolerance / item.scale) for item in items]
+        bar.advance()
+    surfaces = [
+        PlacedSurface(base.surface, item.scale, item.rotation, item.translation)
+        for base, item in zip(placed, items, strict=True)
+    ]
+    labels = [item.label for item in items]
+    with progress.task("finding necks", total=None, unit="neck"):
+        necks = find_necks(surfaces, sizes, labels, contacts, bond, min_neck)
+    return placed, surfaces, necks
+
+
 def _export(
     meshes: Mapping[Any, tuple[manifold3d.Manifold, float]],
     hulls: Mapping[Any, np.ndarray],
@@ -268,27 +312,16 @@ def _export(
     target: PrintTarget,
 ) -> PrintReport:
     """Simplify, bond, unite, clean, check and write (the steps of the module doc)."""
-    extent, _ = _extent(items, hulls)
-    first_scale = target.scale(extent)
-    tolerance = TOLERANCE_FRACTION * target.min_feature_mm / first_scale
+    placed, surfaces, necks = _bonded(meshes, hulls, items, contacts, bond, target)
     sizes = np.array([item.size for item in items])
-    # The necks may widen the box a little; size them for the scale it can shrink to.
-    widest = max(target.min_feature_mm / first_scale, bond * float(sizes.max()))
-    min_neck = target.min_feature_mm / target.scale(extent + widest)
-
-    bases = _Bases(meshes)
-    placed = [bases.get(item.key, tolerance / item.scale) for item in items]
-    surfaces = [
-        PlacedSurface(base.surface, item.scale, item.rotation, item.translation)
-        for base, item in zip(placed, items, strict=True)
-    ]
-    labels = [item.label for item in items]
-    with progress.task("finding necks", total=None, unit="neck"):
-        necks = find_necks(surfaces, sizes, labels, contacts, bond, min_neck)
     centres = np.array([s.centre for s in surfaces])
     del surfaces
     n_triangles = np.array([base.n_triangles for base in placed])
-    estimate = check_memory(int(n_triangles.sum()) + 320 * len(necks), str(out_dir / MODEL_STL))
+    estimate = check_memory(
+        int(n_triangles.sum()) + NECK_TRIANGLES * len(necks),
+        str(out_dir / MODEL_STL),
+        LATER_BYTES_PER_TRIANGLE,
+    )
     solids = [
         base.solid.transform(
             np.column_stack([item.scale * np.asarray(item.rotation, float), item.translation])
@@ -529,29 +562,10 @@ def export_printable(
     return _export(solids, hulls, items, pairs, Path(out_dir), bond, target or PrintTarget())
 
 
-def export_aggregate(
-    aggregate: Aggregate,
-    shapes: Mapping[ShapeSpec, Shape],
-    out_dir: str | Path,
-    bond: float = 0.01,
-    target: PrintTarget | None = None,
-) -> PrintReport:
-    """Write the printable files of an aggregate (from any backend) and report on them.
-
-    Each distinct shape is converted once, simplified once per tolerance level, and
-    placed by its transform; the contacts recorded in the placements get necks (see
-    :func:`export_printable` and the module doc).
-
-    Parameters
-    ----------
-    aggregate
-        The placements (e.g. :meth:`Aggregate.load` of a saved output folder).
-    shapes
-        The loaded shape of every spec used.
-    out_dir, bond, target
-        As in :func:`export_printable`.
-    """
-    bond = _check_bond(bond)
+def _aggregate_inputs(
+    aggregate: Aggregate, shapes: Mapping[ShapeSpec, Shape]
+) -> tuple[dict, dict, list[_Item], set[tuple[int, int]]]:
+    """Each shape's solid and hull, each placement as an item, the recorded contacts."""
     solids, hulls = {}, {}
     for spec in aggregate.shapes():
         shape = shapes[spec]
@@ -575,7 +589,57 @@ def export_aggregate(
         for c in placement.contacts
         if c != k and 0 <= c < len(aggregate)
     }
+    return solids, hulls, items, contacts
+
+
+def export_aggregate(
+    aggregate: Aggregate,
+    shapes: Mapping[ShapeSpec, Shape],
+    out_dir: str | Path,
+    bond: float = 0.01,
+    target: PrintTarget | None = None,
+) -> PrintReport:
+    """Write the printable files of an aggregate (from any backend) and report on them.
+
+    Each distinct shape is converted once, simplified once per tolerance level, and
+    placed by its transform; the contacts recorded in the placements get necks (see
+    :func:`export_printable` and the module doc).
+
+    Parameters
+    ----------
+    aggregate
+        The placements (e.g. :meth:`Aggregate.load` of a saved output folder).
+    shapes
+        The loaded shape of every spec used.
+    out_dir, bond, target
+        As in :func:`export_printable`.
+    """
+    bond = _check_bond(bond)
+    solids, hulls, items, contacts = _aggregate_inputs(aggregate, shapes)
     return _export(solids, hulls, items, contacts, Path(out_dir), bond, target or PrintTarget())
+
+
+def aggregate_necks(
+    aggregate: Aggregate,
+    shapes: Mapping[ShapeSpec, Shape],
+    bond: float = 0.01,
+    target: PrintTarget | None = None,
+) -> list[Neck]:
+    """The necks :func:`export_aggregate` would add, without uniting anything.
+
+    Parameters
+    ----------
+    aggregate, shapes, bond, target
+        As in :func:`export_aggregate`.
+
+    Returns
+    -------
+    list of Neck
+        Sorted by particle pair (indices into ``aggregate.placements``), in model units.
+    """
+    bond = _check_bond(bond)
+    solids, hulls, items, contacts = _aggregate_inputs(aggregate, shapes)
+    return _bonded(solids, hulls, items, contacts, bond, target or PrintTarget())[2]
 
 
 def overlap_volume(meshes: Sequence[trimesh.Trimesh]) -> float:

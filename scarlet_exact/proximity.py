@@ -1,40 +1,35 @@
-"""Exact closest points between the surfaces of two placed triangle meshes.
+"""Exact closest points between the surfaces of placed triangle meshes.
 
-Used to put a bonding neck where two particles of an aggregate touch. Building an FCL
-BVH of every whole mesh would cost more than the union itself, so the search is
-narrowed first, without losing exactness:
-
-* ρ is a mesh's longest edge: every point of a triangle lies within ρ of each of its
-  vertices and of its centroid.
-* D, the smallest vertex-to-vertex distance between the meshes (k-d trees), bounds the
-  surface gap g from above, and D − ρ_a − ρ_b bounds it from below.
-* If p ∈ A and q ∈ B realise g ≤ D, the triangle of A holding p has its centroid within
-  r = D + ρ_a + ρ_b of a vertex of B, and that vertex is within r of a vertex of A. The
-  triangles selected that way on both sides (small patches around the contact) therefore
-  contain p and q, and the FCL distance between the two patches is exactly g.
-
-The k-d trees are built once per mesh in its own frame and shared by every placement of
-it (a placed surface maps query points back into that frame).
+Used to put a bonding neck where two particles of an aggregate touch. Each mesh gets
+one FCL bounding-volume tree per scale it is placed at, built in its own frame (scaled)
+and shared by every placement at that scale: a placement is then a rigid transform, and
+one ``fcl.distance`` between two placed trees gives the exact surface gap and a closest
+point on each surface (world coordinates). FCL cannot scale a tree, so each distinct
+(mesh, scale) pair is one build; the trees are kept in a :class:`TreeCache` of bounded
+size (an aggregate whose sizes come from a table has a handful of scales per shape; one
+of continuous sizes rebuilds a tree per particle, still linear in the triangles).
 """
 
 from __future__ import annotations
 
-import itertools
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 
 import fcl
 import numpy as np
-from scipy.spatial import cKDTree
 
 from scarlet_exact.fcl_geometry import mesh_geometry
 
 _NEAREST = fcl.DistanceRequest(enable_nearest_points=True)
+#: Triangles of trees a :class:`TreeCache` keeps by default (an FCL tree takes about
+#: 560 bytes per triangle: some 110 MB).
+CACHE_TRIANGLES = 200_000
 
 
 @dataclass(eq=False)
 class Surface:
-    """A triangle mesh in its own frame, with search trees.
+    """A triangle mesh in its own frame.
 
     Attributes
     ----------
@@ -48,13 +43,6 @@ class Surface:
     faces: np.ndarray
 
     @cached_property
-    def edge(self) -> float:
-        """Longest edge length (ρ)."""
-        tri = self.vertices[self.faces]
-        lengths = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2)
-        return float(lengths.max())
-
-    @cached_property
     def centre(self) -> np.ndarray:
         """Centre of the bounding box."""
         return 0.5 * (self.vertices.min(axis=0) + self.vertices.max(axis=0))
@@ -63,16 +51,6 @@ class Surface:
     def radius(self) -> float:
         """Radius of the bounding sphere about :attr:`centre`."""
         return float(np.linalg.norm(self.vertices - self.centre, axis=1).max())
-
-    @cached_property
-    def vertex_tree(self) -> cKDTree:
-        """k-d tree of the vertices."""
-        return cKDTree(self.vertices)
-
-    @cached_property
-    def centroid_tree(self) -> cKDTree:
-        """k-d tree of the triangle centroids."""
-        return cKDTree(self.vertices[self.faces].mean(axis=1))
 
 
 @dataclass(eq=False)
@@ -85,100 +63,116 @@ class PlacedSurface:
     translation: np.ndarray
 
     @cached_property
-    def vertices(self) -> np.ndarray:
-        """World vertex coordinates."""
-        return self.to_world(self.surface.vertices)
-
-    @cached_property
     def centre(self) -> np.ndarray:
         """World centre of the bounding sphere."""
-        return self.to_world(self.surface.centre[None, :])[0]
+        return self.scale * np.asarray(self.rotation, float) @ self.surface.centre + np.asarray(
+            self.translation, float
+        )
 
     @property
     def radius(self) -> float:
         """World radius of the bounding sphere."""
         return self.scale * self.surface.radius
 
-    @property
-    def edge(self) -> float:
-        """World longest edge."""
-        return self.scale * self.surface.edge
 
-    def to_world(self, points: np.ndarray) -> np.ndarray:
-        """Map frame points (N, 3) to world coordinates."""
-        return (self.scale * points) @ self.rotation.T + self.translation
+class TreeCache:
+    """FCL trees of scaled meshes, built on first use, the least recently used dropped
+    once more than ``capacity`` triangles are held."""
 
-    def to_frame(self, points: np.ndarray) -> np.ndarray:
-        """Map world points (N, 3) back into the surface's frame."""
-        return ((points - self.translation) @ self.rotation) / self.scale
+    def __init__(self, capacity: int = CACHE_TRIANGLES) -> None:
+        self.capacity = capacity
+        self.builds = 0
+        self._trees: OrderedDict[tuple[int, float], tuple[fcl.BVHModel, int]] = OrderedDict()
+        self._held = 0
 
-    def nearest_vertex_distance(self, points: np.ndarray) -> np.ndarray:
-        """World distance from each world point to the nearest vertex."""
-        distance, _ = self.surface.vertex_tree.query(self.to_frame(points))
-        return self.scale * distance
+    def tree(self, surface: Surface, scale: float, source: str) -> fcl.BVHModel:
+        """The tree of ``surface`` scaled by ``scale`` (in its own frame)."""
+        key = (id(surface), float(scale))
+        if key in self._trees:
+            self._trees.move_to_end(key)
+            return self._trees[key][0]
+        model = mesh_geometry(scale * surface.vertices, surface.faces, source)
+        self.builds += 1
+        self._trees[key] = (model, len(surface.faces))
+        self._held += len(surface.faces)
+        while self._held > self.capacity and len(self._trees) > 1:
+            _, (_, size) = self._trees.popitem(last=False)
+            self._held -= size
+        return model
 
-    def patch(self, points: np.ndarray, reach: float) -> np.ndarray:
-        """Indices of the triangles whose centroid is within ``reach`` of a world point."""
-        hits = self.surface.centroid_tree.query_ball_point(
-            self.to_frame(points), reach / self.scale, return_sorted=False
-        )
-        flat = np.fromiter(itertools.chain.from_iterable(hits), dtype=np.int64)
-        return np.unique(flat)
+
+def _triangle(placed: PlacedSurface, index: int) -> np.ndarray:
+    """World corners (3, 3) of triangle ``index`` of a placed surface."""
+    corners = placed.surface.vertices[placed.surface.faces[index]]
+    return (placed.scale * corners) @ np.asarray(placed.rotation, float).T + placed.translation
 
 
-def _candidates(own: PlacedSurface, other: PlacedSurface, search: float) -> np.ndarray:
-    """Vertices of ``own`` that can lie within ρ of a point at distance ≤ search of ``other``."""
-    reach = other.radius + search + own.edge
-    offset = own.vertices - other.centre
-    return own.vertices[np.einsum("ij,ij->i", offset, offset) <= reach * reach]
+def _edges(triangle: np.ndarray) -> np.ndarray:
+    """The three edges (3, 2, 3) of a triangle (3, 3)."""
+    return np.stack([triangle, np.roll(triangle, -1, axis=0)], axis=1)
+
+
+def _edge_hits(edges: np.ndarray, triangle: np.ndarray) -> np.ndarray:
+    """Points where segments ``edges`` (K, 2, 3) cross ``triangle`` (3, 3) (Möller–Trumbore)."""
+    start, direction = edges[:, 0], edges[:, 1] - edges[:, 0]
+    side_1, side_2 = triangle[1] - triangle[0], triangle[2] - triangle[0]
+    normal = np.cross(direction, side_2)
+    det = normal @ side_1
+    ok = np.abs(det) > 1e-300
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    offset = start - triangle[0]
+    u = np.einsum("ij,ij->i", offset, normal) * inv
+    cross = np.cross(offset, side_1)
+    v = np.einsum("ij,ij->i", cross, direction) * inv
+    t = (cross @ side_2) * inv
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
+    return start[hit] + t[hit, None] * direction[hit]
+
+
+def crossing_point(first: np.ndarray, second: np.ndarray) -> np.ndarray | None:
+    """Midpoint of the segment where two crossing triangles (3, 3) meet, or ``None`` when
+    no edge of either crosses the other (they do not cross, or are coplanar)."""
+    hits = np.vstack([_edge_hits(_edges(first), second), _edge_hits(_edges(second), first)])
+    if len(hits) == 0:
+        return None
+    return 0.5 * (hits.min(axis=0) + hits.max(axis=0))
 
 
 def closest_points(
-    a: PlacedSurface, b: PlacedSurface, search: float = np.inf, source: str = "surfaces"
-) -> tuple[float, np.ndarray, np.ndarray] | None:
+    a: PlacedSurface, b: PlacedSurface, trees: TreeCache, source: str = "surfaces"
+) -> tuple[float, np.ndarray, np.ndarray]:
     """Exact gap and closest points between the surfaces of ``a`` and ``b``.
 
     Parameters
     ----------
     a, b
         The two placed meshes.
-    search
-        Only gaps up to this distance are wanted: ``None`` is returned when the gap is
-        certainly larger.
+    trees
+        Where their FCL trees are built and kept.
     source
         Name used in geometry error messages.
 
     Returns
     -------
-    (gap, point_a, point_b) or None
-        The surface distance (0 if the meshes intersect) and a closest point on each.
+    (gap, point_a, point_b)
+        The surface distance and a point of each surface (world coordinates) that
+        realises it. Where the surfaces cross the gap is 0 and both points are the same
+        point of both surfaces (on the first crossing triangle pair FCL finds).
     """
-    if search == np.inf:
-        # A recorded contact: look close first (cheap), the whole meshes only if needed.
-        close = closest_points(a, b, 4.0 * (a.edge + b.edge), source)
-        if close is not None:
-            return close
-    near_a = _candidates(a, b, search)
-    near_b = _candidates(b, a, search)
-    if len(near_a) == 0 or len(near_b) == 0:
-        return None
-    to_b = b.nearest_vertex_distance(near_a)
-    bound = float(to_b.min())
-    if bound - a.edge - b.edge > search:
-        return None
-    reach = bound + a.edge + b.edge
-    to_a = a.nearest_vertex_distance(near_b)
-    patch_a = a.patch(near_b[to_a <= reach], reach)
-    patch_b = b.patch(near_a[to_b <= reach], reach)
-    objects = []
-    for placed, patch in ((a, patch_a), (b, patch_b)):
-        faces = placed.surface.faces[patch]
-        used, local = np.unique(faces, return_inverse=True)
-        geometry = mesh_geometry(placed.vertices[used], local.reshape(-1, 3), source)
-        objects.append(fcl.CollisionObject(geometry, fcl.Transform()))
+    objects = [
+        fcl.CollisionObject(
+            trees.tree(placed.surface, placed.scale, source),
+            fcl.Transform(
+                np.asarray(placed.rotation, float), np.asarray(placed.translation, float)
+            ),
+        )
+        for placed in (a, b)
+    ]
     result = fcl.DistanceResult()
     gap = max(float(fcl.distance(objects[0], objects[1], _NEAREST, result)), 0.0)
-    if gap > search:
-        return None
-    point_a, point_b = result.nearest_points
-    return gap, np.asarray(point_a, dtype=float), np.asarray(point_b, dtype=float)
+    point_a, point_b = (np.asarray(point, dtype=float) for point in result.nearest_points)
+    if gap == 0.0:
+        crossing = crossing_point(_triangle(a, result.b1), _triangle(b, result.b2))
+        if crossing is not None:
+            point_a = point_b = crossing
+    return gap, point_a, point_b

@@ -19,12 +19,17 @@ import numpy as np
 
 from scarlet import memory, progress
 
-#: Triangles per piece united in one go.
+#: Triangles per piece united in one go (100,000 to 400,000 run within 10 % of each other
+#: on 27Sk21 loose; smaller pieces mean more merges, larger ones a larger peak).
 PIECE_TRIANGLES = 200_000
-#: Peak bytes per triangle of the result for the whole export (pieces, their merge, the
-#: necks, the mesh copied out, the checks), measured: 3.5 GB peak resident for the
-#: 1.19 million triangles of 27Sk21 loose (750 particles) at 50 mm.
-BYTES_PER_TRIANGLE = 3000
+#: Peak bytes per input triangle (particle and neck meshes) of the union phase: pieces,
+#: their merges and the necks joined, manifold3d's working memory included. Measured on
+#: 27Sk21 loose at 50 mm, peak resident set above the process's start: 900 B for 750
+#: particles (0.73 M input triangles, 0.66 GB) and for 5,210 (2.96 M, 2.69 GB).
+UNION_BYTES_PER_TRIANGLE = 1000
+#: Bytes per input triangle of the united solid while the later phases hold it
+#: (measured 440 to 570 B on the same two aggregates).
+SOLID_BYTES_PER_TRIANGLE = 600
 
 
 def morton_order(points: np.ndarray) -> np.ndarray:
@@ -39,13 +44,16 @@ def morton_order(points: np.ndarray) -> np.ndarray:
     return np.argsort(code, kind="stable")
 
 
-def estimated_bytes(n_triangles: int) -> int:
-    """Peak memory the union of solids with ``n_triangles`` in total is expected to use."""
-    return int(BYTES_PER_TRIANGLE * n_triangles)
+def estimated_bytes(n_triangles: int, later_bytes_per_triangle: float = 0.0) -> int:
+    """Peak memory of the union of solids with ``n_triangles`` in total, and of the
+    phases after it that hold the solid and need ``later_bytes_per_triangle`` more."""
+    later = SOLID_BYTES_PER_TRIANGLE + later_bytes_per_triangle
+    return int(max(UNION_BYTES_PER_TRIANGLE, later) * n_triangles)
 
 
-def check_memory(n_triangles: int, what: str) -> int:
-    """Estimate the union's memory; refuse clearly if the machine cannot give it.
+def check_memory(n_triangles: int, what: str, later_bytes_per_triangle: float = 0.0) -> int:
+    """Estimate the union's memory (see :func:`estimated_bytes`); refuse clearly if the
+    machine cannot give it.
 
     Returns
     -------
@@ -57,7 +65,7 @@ def check_memory(n_triangles: int, what: str) -> int:
     ScarletError
         If the estimate exceeds the available memory.
     """
-    need = estimated_bytes(n_triangles)
+    need = estimated_bytes(n_triangles, later_bytes_per_triangle)
     memory.require(
         f"{what}: the union of {n_triangles:,} triangles",
         need,
