@@ -71,10 +71,12 @@ COLLAPSE_FRACTION = 1.0 / 10.0
 MIN_ANGLE_DEG = 1.0
 #: Simplification tolerance levels per factor 2 (shared copies per shape).
 _LEVELS_PER_OCTAVE = 2
-#: Peak bytes per triangle of the phases after the union (the mesh copied out, sliver
-#: removal, the checks, the files), on top of the united solid they hold. Measured
-#: with the checks of this version: 2,300 B per triangle (27Sk21 loose, 750 particles).
-LATER_BYTES_PER_TRIANGLE = 2300
+#: Peak bytes per input triangle (as :func:`scarlet_exact.union.check_memory` counts
+#: them) of the phases after the union (the mesh copied out, sliver removal, the checks,
+#: the files), on top of the united solid they hold. Measured with the checks of this
+#: version on 27Sk21 loose, 750 particles at 50 mm: the export's resident set grew by
+#: 0.84 GB for 458,000 input triangles (1,830 B), 600 of them the solid's.
+LATER_BYTES_PER_TRIANGLE = 1500
 
 PRINT_STL = "aggregate_print.stl"
 PRINT_3MF = "aggregate_print.3mf"

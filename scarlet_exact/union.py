@@ -19,8 +19,10 @@ import numpy as np
 
 from scarlet import memory, progress
 
-#: Triangles per piece united in one go (100,000 to 400,000 run within 10 % of each other
-#: on 27Sk21 loose; smaller pieces mean more merges, larger ones a larger peak).
+#: Triangles per piece united in one go. The piece size hardly matters for time: CPU
+#: seconds of the union with necks of 27Sk21 loose (750 particles, 50 mm), two runs each,
+#: 6.7–7.5 at 50,000, 6.1–6.8 at 100,000, 6.0–6.1 at 200,000, 5.0–6.0 at 400,000 and
+#: 5.4–5.7 at 800,000; smaller pieces bound the memory of each step.
 PIECE_TRIANGLES = 200_000
 #: Peak bytes per input triangle (particle and neck meshes) of the union phase: pieces,
 #: their merges and the necks joined, manifold3d's working memory included. Measured on
