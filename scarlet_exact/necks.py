@@ -5,8 +5,12 @@ tolerance) would print as loose grains. Every contact gets a neck: a capsule (th
 hull of two balls) joining the exact closest points of the two surfaces
 (:mod:`scarlet_exact.proximity`). Each ball is centred on a surface point, so it reaches
 into both solids whatever the gap, and its cross-section where the surfaces meet is the
-neck diameter. Contacts are the pairs recorded when the aggregate was built plus any pair
-of surfaces closer than the neck diameter.
+neck diameter. Where the surfaces cross (the simplified meshes of touching particles, or
+the overlapping meshes of a sphere-grown aggregate) the neck is one ball centred on the
+crossing, so a recorded contact is bonded whatever the gap or overlap of its meshes.
+Contacts are the pairs recorded when the aggregate was built plus any pair of surfaces
+closer than the neck diameter; each pair costs one FCL distance query between the two
+placed trees.
 
 The diameter is the larger of ``bond`` × (maximum length of the smaller particle) and
 the smallest diameter the printer can make (given in model units by the caller): no
@@ -123,7 +127,7 @@ def find_necks(
     rank[morton_order(np.array([s.centre for s in surfaces]))] = np.arange(len(surfaces))
     index = np.array(pairs)
     visit = np.lexsort((rank[index].max(axis=1), rank[index].min(axis=1)))
-    trees = trees or TreeCache()
+    trees = TreeCache() if trees is None else trees
     necks = []
     for i, j in index[visit].tolist():
         gap, point_i, point_j = closest_points(

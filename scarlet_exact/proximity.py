@@ -82,12 +82,12 @@ class TreeCache:
     def __init__(self, capacity: int = CACHE_TRIANGLES) -> None:
         self.capacity = capacity
         self.builds = 0
-        self._trees: OrderedDict[tuple[int, float], tuple[fcl.BVHModel, int]] = OrderedDict()
+        self._trees: OrderedDict[tuple[Surface, float], tuple[fcl.BVHModel, int]] = OrderedDict()
         self._held = 0
 
     def tree(self, surface: Surface, scale: float, source: str) -> fcl.BVHModel:
         """The tree of ``surface`` scaled by ``scale`` (in its own frame)."""
-        key = (id(surface), float(scale))
+        key = (surface, float(scale))  # by identity (eq=False), kept alive with its tree
         if key in self._trees:
             self._trees.move_to_end(key)
             return self._trees[key][0]
