@@ -209,16 +209,18 @@ def _solid(vertices: np.ndarray, faces: np.ndarray, label: str) -> manifold3d.Ma
         raise ShapeError(f"{label}: triangle indices are not integers in [0, {len(points)})")
     if not np.isfinite(points).all():
         raise ShapeError(f"{label}: NaN or infinite vertex coordinates")
-    solid = manifold3d.Manifold(
-        manifold3d.Mesh(
-            vert_properties=np.ascontiguousarray(points, dtype=np.float32),
-            tri_verts=np.ascontiguousarray(tri, dtype=np.uint32),
-        )
+    mesh = manifold3d.Mesh(
+        vert_properties=np.ascontiguousarray(points, dtype=np.float32),
+        tri_verts=np.ascontiguousarray(tri, dtype=np.uint32),
     )
-    status = solid.status()
-    if status != manifold3d.Error.NoError:
+    try:  # manifold3d 4 raises where earlier versions set the status
+        solid = manifold3d.Manifold(mesh)
+        status = solid.status().name
+    except manifold3d.ManifoldError as error:
+        solid, status = None, str(error)
+    if status != manifold3d.Error.NoError.name:
         raise ShapeError(
-            f"{label}: manifold3d cannot use this mesh ({status.name}); it must be a closed, "
+            f"{label}: manifold3d cannot use this mesh ({status}); it must be a closed, "
             "consistently wound surface without duplicate or degenerate triangles"
         )
     return solid

@@ -154,11 +154,14 @@ def test_a_bond_turns_the_contact_into_a_neck_of_the_minimum_feature(touching_pa
     assert_print_ready(report, tmp_path, target)
     assert report.n_bonds == 1 and report.genus == 0
     # bond × size = 0.01 is far below 0.5 mm at 10 mm per unit: the neck is the minimum
-    # feature (a few % more: room for the necks widening the box), about a ball's volume.
+    # feature (a few % more: room for the necks widening the box). Its ball sits on the
+    # contact, so it adds the wedge between the spheres (radius R) within its radius r:
+    # ∫ 2πρ (ρ² / R) dρ = π r⁴ / (2R), a few % of the ball (the facets add some).
     neck = report.print["neck_diameter_mm"]
     assert 0.5 <= neck["min"] <= 0.5 * 1.05
-    ball = np.pi / 6 * (neck["min"] / report.print["scale_mm_per_unit"]) ** 3
-    assert 0.1 * ball < report.bond_volume < ball
+    r = 0.5 * neck["min"] / report.print["scale_mm_per_unit"]
+    wedge, ball = np.pi * r**4 / (2 * 0.5), 4 / 3 * np.pi * r**3
+    assert 0.5 * wedge < report.bond_volume < min(5 * wedge, 0.2 * ball)
 
 
 def test_overlap_volume_of_interpenetrating_spheres_is_the_lens(tmp_path) -> None:
