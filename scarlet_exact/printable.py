@@ -8,26 +8,31 @@ Steps, all driven by the print scale s (mm per model unit) and the printer's min
 feature f (mm):
 
 1. **Detail.** Each particle mesh is simplified by manifold3d (a subset of its vertices,
-   every surface moved by less than the tolerance) to ε = f / 20 at print scale: a
-   deviation twenty times below the smallest printable feature, below any slicer's layer
-   and nozzle resolution, so no faceting shows, while a 27Sk21 aggregate at 50 mm drops
-   from 5,120 to a few hundred triangles per particle. One simplified copy is kept per
-   shape and tolerance level (levels a factor √2 apart), shared by its placements.
+   every surface moved by less than the tolerance) to ε = f / 10 at print scale: 0.04 mm
+   for a 0.4 mm nozzle, a tenth of the narrowest printed line and a quarter of a 0.15 mm
+   layer; 0.01 mm for a 0.1 mm resin printer, below its 0.035–0.05 mm pixel. No faceting
+   a printer can reproduce shows, and the file is half that of ε = f / 20 (27Sk21 loose,
+   750 particles at 50 mm: 0.29 M particle triangles instead of 0.64 M; 5,210: 1.0 M
+   instead of 2.2 M; the union and the checks scale with them). A particle close to the
+   minimum feature keeps about a hundred triangles. One simplified copy is kept per
+   shape and tolerance level (levels a factor √2 apart, the finer one taken), shared by
+   its placements.
 2. **Necks.** Every recorded contact, and any pair closer than its neck, gets a capsule
    of diameter max(bond × smaller maximum length, f / s) (:mod:`scarlet_exact.necks`),
    with s taken as small as the necks could make it (they may widen the bounding box).
 3. **Union** in spatial pieces of bounded size (:mod:`scarlet_exact.union`), with its
-   memory estimated first; the particles first (the solid), then the necks (the bond
-   volume is the difference).
+   memory estimated first (:func:`scarlet_exact.union.check_memory`: the union's own
+   peak, or the solid held while the checks below run, whichever is larger); the
+   particles first (the solid), then the necks (the bond volume is the difference).
 4. **Slivers** (triangles with an angle < 1° or an area < (f/20)², left where necks cut
    particle faces) are collapsed or flipped away by :mod:`scarlet_exact.slivers` (no
    vertex moves more than f / 10, no flip moves the surface more than that, every change
-   re-checked for crossings); a file with slivers left is not printable (the reason says
-   how many).
+   re-checked for crossings); the few left are counted and noted (slicers accept them;
+   they do not make the file unprintable).
 5. **Checks** of the file as written, as a slicer and a mesh checker see it
    (:mod:`scarlet_exact.mesh_checks`, float32 coordinates with equal positions merged):
    watertight, no pinch points, one body (faces joined by shared edges, the count
-   admesh and PrusaSlicer report), no sliver, no self-intersection (an independent
+   admesh and PrusaSlicer report), no self-intersection (an independent
    triangle–triangle test over every face, :mod:`scarlet_exact.crossings`).
    Necks are coarse balls (80 faces) to keep their cuts few.
 """
@@ -50,14 +55,17 @@ from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.print_target import PrintTarget
 from scarlet.shapes.shape import Shape, feret_diameter
 from scarlet_exact import mesh_checks
-from scarlet_exact.necks import Neck, find_necks
+from scarlet_exact.necks import NECK_TRIANGLES, Neck, find_necks
 from scarlet_exact.print_files import can_write_3mf, write_3mf, write_stl
 from scarlet_exact.proximity import PlacedSurface, Surface
 from scarlet_exact.slivers import remove_slivers
 from scarlet_exact.union import check_memory, unite
 
-#: Surface tolerance of the simplification and clean-up, as a fraction of the minimum
-#: feature (also the sliver-area scale of the checks: area < (f / 20)²).
+#: Surface tolerance of the simplification, as a fraction of the minimum feature (see
+#: the module doc).
+DETAIL_FRACTION = 1.0 / 10.0
+#: Surface tolerance of the clean-up, as a fraction of the minimum feature (also the
+#: sliver-area scale of the checks: area < (f / 20)²).
 TOLERANCE_FRACTION = 1.0 / 20.0
 #: Longest edge collapsed to remove a sliver, as a fraction of the minimum feature (the
 #: most a vertex moves; slivers by area have edges up to about 1.5 (f / 20)).
@@ -69,6 +77,12 @@ CROSSING_FRACTION = 1e-3 * TOLERANCE_FRACTION
 MIN_ANGLE_DEG = 1.0
 #: Simplification tolerance levels per factor 2 (shared copies per shape).
 _LEVELS_PER_OCTAVE = 2
+#: Peak bytes per input triangle (as :func:`scarlet_exact.union.check_memory` counts
+#: them) of the phases after the union (the mesh copied out, sliver removal, the checks,
+#: the files), on top of the united solid they hold. Measured with the checks of this
+#: version on 27Sk21 loose, 750 particles at 50 mm: the export's resident set grew by
+#: 0.84 GB for 458,000 input triangles (1,830 B), 600 of them the solid's.
+LATER_BYTES_PER_TRIANGLE = 1500
 
 PRINT_STL = "aggregate_print.stl"
 PRINT_3MF = "aggregate_print.3mf"
@@ -86,8 +100,8 @@ class PrintReport:
     print_path, print_3mf
         ``aggregate_print.stl`` / ``.3mf`` in millimetres (``None`` if not written).
     printable
-        True when the print surface is watertight, has no pinch points, slivers or
-        self-intersections and is one body.
+        True when the print surface is watertight, has no pinch points or
+        self-intersections and is one body (slivers left are counted and noted).
     reasons
         Why it is not printable, in plain words (empty when it is).
     watertight
@@ -274,6 +288,38 @@ def _stats(values: np.ndarray) -> dict[str, float | int]:
     }
 
 
+def _bonded(
+    meshes: Mapping[Any, tuple[manifold3d.Manifold, float]],
+    hulls: Mapping[Any, np.ndarray],
+    items: Sequence[_Item],
+    contacts: set[tuple[int, int]],
+    bond: float,
+    target: PrintTarget,
+) -> tuple[list[_Base], list[PlacedSurface], list[Neck]]:
+    """Steps 1 and 2 of the module doc: each particle's simplified mesh, its placed
+    surface, and the necks."""
+    extent, _ = _extent(items, hulls)
+    first_scale = target.scale(extent)
+    tolerance = DETAIL_FRACTION * target.min_feature_mm / first_scale
+    sizes = np.array([item.size for item in items])
+    # The necks may widen the box a little; size them for the scale it can shrink to.
+    widest = max(target.min_feature_mm / first_scale, bond * float(sizes.max()))
+    min_neck = target.min_feature_mm / target.scale(extent + widest)
+
+    bases = _Bases(meshes)
+    with progress.task("simplifying meshes", total=1, unit="step") as bar:
+        placed = [bases.get(item.key, tolerance / item.scale) for item in items]
+        bar.advance()
+    surfaces = [
+        PlacedSurface(base.surface, item.scale, item.rotation, item.translation)
+        for base, item in zip(placed, items, strict=True)
+    ]
+    labels = [item.label for item in items]
+    with progress.task("finding necks", total=None, unit="neck"):
+        necks = find_necks(surfaces, sizes, labels, contacts, bond, min_neck)
+    return placed, surfaces, necks
+
+
 def _export(
     meshes: Mapping[Any, tuple[manifold3d.Manifold, float]],
     hulls: Mapping[Any, np.ndarray],
@@ -284,27 +330,16 @@ def _export(
     target: PrintTarget,
 ) -> PrintReport:
     """Simplify, bond, unite, clean, check and write (the steps of the module doc)."""
-    extent, _ = _extent(items, hulls)
-    first_scale = target.scale(extent)
-    tolerance = TOLERANCE_FRACTION * target.min_feature_mm / first_scale
+    placed, surfaces, necks = _bonded(meshes, hulls, items, contacts, bond, target)
     sizes = np.array([item.size for item in items])
-    # The necks may widen the box a little; size them for the scale it can shrink to.
-    widest = max(target.min_feature_mm / first_scale, bond * float(sizes.max()))
-    min_neck = target.min_feature_mm / target.scale(extent + widest)
-
-    bases = _Bases(meshes)
-    placed = [bases.get(item.key, tolerance / item.scale) for item in items]
-    surfaces = [
-        PlacedSurface(base.surface, item.scale, item.rotation, item.translation)
-        for base, item in zip(placed, items, strict=True)
-    ]
-    labels = [item.label for item in items]
-    with progress.task("finding necks", total=None, unit="neck"):
-        necks = find_necks(surfaces, sizes, labels, contacts, bond, min_neck)
     centres = np.array([s.centre for s in surfaces])
     del surfaces
     n_triangles = np.array([base.n_triangles for base in placed])
-    estimate = check_memory(int(n_triangles.sum()) + 320 * len(necks), str(out_dir / MODEL_STL))
+    estimate = check_memory(
+        int(n_triangles.sum()) + NECK_TRIANGLES * len(necks),
+        str(out_dir / MODEL_STL),
+        LATER_BYTES_PER_TRIANGLE,
+    )
     solids = [
         base.solid.transform(
             np.column_stack([item.scale * np.asarray(item.rotation, float), item.translation])
@@ -390,7 +425,7 @@ def _write_and_check(
     with progress.task("checking the print file", total=1, unit="step") as bar:
         checks = _check_surface(vertices, faces, merged, feature)
         bar.advance()
-    reasons = _reasons(checks, bond, volume, feature)
+    reasons = _reasons(checks, bond, volume)
     out_dir.mkdir(parents=True, exist_ok=True)
     header = f"scarlet aggregate, model units, {len(faces)} triangles"
     model_path = out_dir / MODEL_STL
@@ -420,7 +455,7 @@ def _write_and_check(
         "scale_mm_per_unit": scale,
         "size_mm": target.size_mm,
         "min_feature_mm": feature,
-        "surface_tolerance_mm": TOLERANCE_FRACTION * feature,
+        "surface_tolerance_mm": DETAIL_FRACTION * feature,
         "density_kg_m3": target.density,
         "volume_mm3": volume_mm3,
         "mass_g": volume_mm3 * 1e-9 * target.density * 1e3,
@@ -455,6 +490,7 @@ def _write_and_check(
         overlap_volume=max(particle_volume - solid_volume, 0.0),
         memory_estimate_bytes=estimate,
         print=facts,
+        notes=tuple(_notes(checks, feature)),
     )
 
 
@@ -484,7 +520,7 @@ def _check_surface(
     return _Checks(bad_edges, pinches, n_bodies, genus, len(slivers), len(crossing))
 
 
-def _reasons(checks: _Checks, bond: float, volume: float, feature: float) -> list[str]:
+def _reasons(checks: _Checks, bond: float, volume: float) -> list[str]:
     """Why a print file is not printable, in plain words."""
     reasons = []
     if checks.n_bodies > 1:
@@ -502,15 +538,20 @@ def _reasons(checks: _Checks, bond: float, volume: float, feature: float) -> lis
         )
     if checks.crossing:
         reasons.append(f"{checks.crossing} self-intersecting faces")
-    if checks.slivers:
-        reasons.append(
-            f"{checks.slivers} sliver triangles (an angle under {MIN_ANGLE_DEG:g}° or an area "
-            f"under ({TOLERANCE_FRACTION * feature:g} mm)²) that no collapse or flip within "
-            "the surface tolerance could remove"
-        )
     if not volume > 0.0:
         reasons.append("the solid is empty")
     return reasons
+
+
+def _notes(checks: _Checks, feature: float) -> list[str]:
+    """Remarks on a print file that do not stop a print."""
+    if not checks.slivers:
+        return []
+    return [
+        f"{checks.slivers} sliver triangles (an angle under {MIN_ANGLE_DEG:g}° or an area "
+        f"under ({TOLERANCE_FRACTION * feature:g} mm)²) that no collapse or flip within the "
+        "surface tolerance could remove; slicers accept them"
+    ]
 
 
 def _check_bond(bond: float) -> float:
@@ -560,29 +601,10 @@ def export_printable(
     return _export(solids, hulls, items, pairs, Path(out_dir), bond, target or PrintTarget())
 
 
-def export_aggregate(
-    aggregate: Aggregate,
-    shapes: Mapping[ShapeSpec, Shape],
-    out_dir: str | Path,
-    bond: float = 0.01,
-    target: PrintTarget | None = None,
-) -> PrintReport:
-    """Write the printable files of an aggregate (from any backend) and report on them.
-
-    Each distinct shape is converted once, simplified once per tolerance level, and
-    placed by its transform; the contacts recorded in the placements get necks (see
-    :func:`export_printable` and the module doc).
-
-    Parameters
-    ----------
-    aggregate
-        The placements (e.g. :meth:`Aggregate.load` of a saved output folder).
-    shapes
-        The loaded shape of every spec used.
-    out_dir, bond, target
-        As in :func:`export_printable`.
-    """
-    bond = _check_bond(bond)
+def _aggregate_inputs(
+    aggregate: Aggregate, shapes: Mapping[ShapeSpec, Shape]
+) -> tuple[dict, dict, list[_Item], set[tuple[int, int]]]:
+    """Each shape's solid and hull, each placement as an item, the recorded contacts."""
     solids, hulls = {}, {}
     for spec in aggregate.shapes():
         shape = shapes[spec]
@@ -606,7 +628,57 @@ def export_aggregate(
         for c in placement.contacts
         if c != k and 0 <= c < len(aggregate)
     }
+    return solids, hulls, items, contacts
+
+
+def export_aggregate(
+    aggregate: Aggregate,
+    shapes: Mapping[ShapeSpec, Shape],
+    out_dir: str | Path,
+    bond: float = 0.01,
+    target: PrintTarget | None = None,
+) -> PrintReport:
+    """Write the printable files of an aggregate (from any backend) and report on them.
+
+    Each distinct shape is converted once, simplified once per tolerance level, and
+    placed by its transform; the contacts recorded in the placements get necks (see
+    :func:`export_printable` and the module doc).
+
+    Parameters
+    ----------
+    aggregate
+        The placements (e.g. :meth:`Aggregate.load` of a saved output folder).
+    shapes
+        The loaded shape of every spec used.
+    out_dir, bond, target
+        As in :func:`export_printable`.
+    """
+    bond = _check_bond(bond)
+    solids, hulls, items, contacts = _aggregate_inputs(aggregate, shapes)
     return _export(solids, hulls, items, contacts, Path(out_dir), bond, target or PrintTarget())
+
+
+def aggregate_necks(
+    aggregate: Aggregate,
+    shapes: Mapping[ShapeSpec, Shape],
+    bond: float = 0.01,
+    target: PrintTarget | None = None,
+) -> list[Neck]:
+    """The necks :func:`export_aggregate` would add, without uniting anything.
+
+    Parameters
+    ----------
+    aggregate, shapes, bond, target
+        As in :func:`export_aggregate`.
+
+    Returns
+    -------
+    list of Neck
+        Sorted by particle pair (indices into ``aggregate.placements``), in model units.
+    """
+    bond = _check_bond(bond)
+    solids, hulls, items, contacts = _aggregate_inputs(aggregate, shapes)
+    return _bonded(solids, hulls, items, contacts, bond, target or PrintTarget())[2]
 
 
 def overlap_volume(meshes: Sequence[trimesh.Trimesh]) -> float:

@@ -64,11 +64,11 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     """What a lab checks: one closed body, no self-intersection (our own test and
     MeshLab's, when installed), every neck at least the minimum feature at print scale,
     the print's longest side equal to size_mm, and volume = solid + bond volume. Slivers
-    the clean-up could not remove (a few per thousand faces at most) make the file not
-    printable, and are the only reason allowed."""
-    assert report.printable == (report.slivers == 0), report.reasons
-    assert all("sliver triangles" in reason for reason in report.reasons), report.reasons
+    the clean-up could not remove (a few per ten thousand faces at most) are noted, and
+    do not stop a print."""
+    assert report.printable, report.reasons
     assert report.slivers <= 5e-4 * report.n_triangles
+    assert (report.slivers > 0) == any("sliver triangles" in note for note in report.notes)
     assert report.watertight and report.n_bodies == 1 and report.pinch_points == 0
     assert report.self_intersections == 0
     facts = report.print
@@ -169,11 +169,14 @@ def test_a_bond_turns_the_contact_into_a_neck_of_the_minimum_feature(touching_pa
     assert_print_ready(report, tmp_path, target)
     assert report.n_bonds == 1 and report.genus == 0
     # bond × size = 0.01 is far below 0.5 mm at 10 mm per unit: the neck is the minimum
-    # feature (a few % more: room for the necks widening the box), about a ball's volume.
+    # feature (a few % more: room for the necks widening the box). Its ball sits on the
+    # contact, so it adds the wedge between the spheres (radius R) within its radius r:
+    # ∫ 2πρ (ρ² / R) dρ = π r⁴ / (2R), a few % of the ball (the facets add some).
     neck = report.print["neck_diameter_mm"]
     assert 0.5 <= neck["min"] <= 0.5 * 1.05
-    ball = np.pi / 6 * (neck["min"] / report.print["scale_mm_per_unit"]) ** 3
-    assert 0.1 * ball < report.bond_volume < ball
+    r = 0.5 * neck["min"] / report.print["scale_mm_per_unit"]
+    wedge, ball = np.pi * r**4 / (2 * 0.5), 4 / 3 * np.pi * r**3
+    assert 0.5 * wedge < report.bond_volume < min(5 * wedge, 0.2 * ball)
 
 
 def test_overlap_volume_of_interpenetrating_spheres_is_the_lens(tmp_path) -> None:
@@ -223,7 +226,7 @@ def test_backend_export_writes_the_solid_and_reports(coated, tmp_path, backend) 
     facts = backend.export(small, bodies, tmp_path, PrintTarget())
     assert set(facts) == {"printable"}
     assert facts["printable"]["n_bodies"] == 1 and facts["printable"]["watertight"]
-    assert facts["printable"]["printable"] == (facts["printable"]["slivers"] == 0)
+    assert facts["printable"]["printable"], facts["printable"]["reasons"]
     assert facts["printable"]["n_particles"] == 21
     json.dumps(facts, allow_nan=False)
     assert _reload(tmp_path / "aggregate.stl").is_watertight
