@@ -3,6 +3,8 @@ registry's checks of plug-ins."""
 
 from __future__ import annotations
 
+import gc
+import weakref
 from importlib.metadata import EntryPoint
 from typing import ClassVar
 
@@ -12,6 +14,7 @@ from scarlet.backend import registry
 from scarlet.backend.interface import Backend
 from scarlet.config.build_config import BuildConfig
 from scarlet.errors import BackendError, ConfigError
+from scarlet.output.writing import build_to_folder
 from scarlet.testing import BackendContract, MinimalBackend, backend_available
 from scarlet_exact.backend import ExactBackend
 from scarlet_spheres.backend import SphereBackend
@@ -104,3 +107,33 @@ def test_a_backend_in_the_old_style_still_declares_its_options():
     assert Legacy.validate_options({"resolution": 5}) == {"resolution": 5, "mode": "a"}
     with pytest.raises(ConfigError, match=r"\[legacy\] mode = 'c'"):
         Legacy.validate_options({"mode": "c"})
+
+
+def test_the_placement_scene_is_freed_before_the_export(tmp_path):
+    """The export (the union, for the exact backend) gets the memory the scene held."""
+    scenes: weakref.WeakSet = weakref.WeakSet()
+    alive_at_export: list[int] = []
+
+    class Watched(MinimalBackend):
+        name = "watched"
+
+        def new_scene(self):
+            scene = super().new_scene()
+            scenes.add(scene)
+            return scene
+
+        def export(self, aggregate, bodies, out_dir, target=None):
+            gc.collect()
+            alive_at_export.append(len(scenes))
+            return super().export(aggregate, bodies, out_dir, target)
+
+    doc = {
+        "core": {"shape": "sphere", "size": 2.0},
+        "coating": [{"shape": "sphere"}],
+        "sizes": {"values": [1.0, 1.0, 1.0]},
+        "placement": {"backend": "watched", "seed": 3},
+        "output": {"pictures": False},
+    }
+    with backend_available(Watched):
+        build_to_folder(BuildConfig.from_dict(doc, tmp_path), tmp_path / "out")
+    assert alive_at_export == [0]

@@ -233,6 +233,10 @@ def build_to_folder(
                 progress(done, of, porosity)
 
         result = grower.run(checkpoint, placed)
-    doc = write_outputs(result, out, grower.timings)
+    timings = dict(grower.timings)
+    # The placement scene (collision trees, envelope) is not needed by the outputs: free
+    # it before the export, whose union needs the memory (2 GB at 5,000 exact particles).
+    del grower
+    doc = write_outputs(result, out, timings)
     checkpoint.unlink(missing_ok=True)
     return doc
