@@ -113,7 +113,9 @@ def dask_client(scheduler: str | None, n_workers: int | None) -> Iterator[Any]:
             threads_per_worker=1,
             processes=True,
             dashboard_address=":0",  # no fixed port: other clusters may hold 8787
-            silence_logs=logging.ERROR,
+            # Task errors reach the client as exceptions; what workers log at ERROR is
+            # shutdown noise (a heartbeat racing the scheduler's close) for a user.
+            silence_logs=logging.CRITICAL,
         )
     with cluster, Client(cluster) as client:
         yield client
