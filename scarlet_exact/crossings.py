@@ -89,7 +89,7 @@ def z_order(points: np.ndarray) -> np.ndarray:
     )
     code = _spread_bits(cells[0]) | (_spread_bits(cells[1]) << np.uint64(1))
     code |= _spread_bits(cells[2]) << np.uint64(2)
-    return np.argsort(code)
+    return np.argsort(code, kind="stable")
 
 
 def box_tree(low: np.ndarray, high: np.ndarray) -> BoxTree:

@@ -28,8 +28,8 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull, cKDTree
 
+from scarlet_exact.crossings import z_order
 from scarlet_exact.proximity import PlacedSurface, TreeCache, closest_points
-from scarlet_exact.union import morton_order
 
 
 def _unit_ball() -> np.ndarray:
@@ -124,7 +124,7 @@ def find_necks(
         return []
     # Visit the pairs along a Z-order curve, so that the trees of neighbours are reused.
     rank = np.empty(len(surfaces), dtype=np.int64)
-    rank[morton_order(np.array([s.centre for s in surfaces]))] = np.arange(len(surfaces))
+    rank[z_order(np.array([s.centre for s in surfaces]))] = np.arange(len(surfaces))
     index = np.array(pairs)
     visit = np.lexsort((rank[index].max(axis=1), rank[index].min(axis=1)))
     trees = TreeCache() if trees is None else trees

@@ -18,6 +18,7 @@ import manifold3d
 import numpy as np
 
 from scarlet import memory, progress
+from scarlet_exact.crossings import z_order
 
 #: Triangles per piece united in one go. The piece size hardly matters for time: CPU
 #: seconds of the union with necks of 27Sk21 loose (750 particles, 50 mm), two runs each,
@@ -32,18 +33,6 @@ UNION_BYTES_PER_TRIANGLE = 1000
 #: Bytes per input triangle of the united solid while the later phases hold it
 #: (measured 440 to 570 B on the same two aggregates).
 SOLID_BYTES_PER_TRIANGLE = 600
-
-
-def morton_order(points: np.ndarray) -> np.ndarray:
-    """Indices that sort ``points`` (N, 3) along a Z-order curve of 2^10 cells per axis."""
-    points = np.asarray(points, dtype=float)
-    low, span = points.min(axis=0), np.ptp(points, axis=0).max()
-    cells = ((points - low) / (span if span > 0 else 1.0) * 1023).astype(np.uint64)
-    code = np.zeros(len(points), dtype=np.uint64)
-    for bit in range(10):
-        for axis in range(3):
-            code |= ((cells[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + axis)
-    return np.argsort(code, kind="stable")
 
 
 def estimated_bytes(n_triangles: int, later_bytes_per_triangle: float = 0.0) -> int:
@@ -107,7 +96,7 @@ def unite(
     """
     if len(solids) == 0:
         return manifold3d.Manifold()
-    order = morton_order(centres)
+    order = z_order(np.asarray(centres, dtype=float))
     cumulative = np.cumsum(np.asarray(triangles, dtype=np.int64)[order])
     cut = np.flatnonzero(np.diff(cumulative // max(budget, 1)) > 0) + 1
     chunks = np.split(order, cut)
