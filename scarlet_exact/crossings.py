@@ -120,6 +120,45 @@ def triangle_boxes(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
+def meeting_pairs(
+    tree: BoxTree,
+    low: np.ndarray,
+    high: np.ndarray,
+    query_low: np.ndarray,
+    query_high: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every (query box, triangle) pair whose boxes meet, by descending the tree with all
+    the query boxes at once, a level at a time.
+
+    Parameters
+    ----------
+    tree, low, high
+        The tree over the triangles and their boxes (:func:`box_tree`,
+        :func:`triangle_boxes`).
+    query_low, query_high
+        (Q, 3) corners of the query boxes.
+
+    Returns
+    -------
+    query, triangle
+        Index pairs (P,) of a query box and a triangle whose box meets it.
+    """
+    query = np.arange(len(query_low))
+    node = np.ones(len(query), dtype=np.int64)
+    while len(node):
+        keep = _boxes_meet(query_low[query], query_high[query], tree.low[node], tree.high[node])
+        query, node = query[keep], node[keep]
+        if len(node) == 0 or node[0] >= tree.n_leaves:  # every pair is on one level
+            break
+        query, node = np.repeat(query, 2), (2 * node[:, None] + np.arange(2)).reshape(-1)
+    slots = (node - tree.n_leaves)[:, None] * LEAF_SIZE + np.arange(LEAF_SIZE)
+    real = slots < len(tree.order)
+    query = np.broadcast_to(query[:, None], slots.shape)[real]
+    triangle = tree.order[slots[real]]
+    hit = _boxes_meet(query_low[query], query_high[query], low[triangle], high[triangle])
+    return query[hit], triangle[hit]
+
+
 def active_nodes(tree: BoxTree, is_query: np.ndarray) -> np.ndarray:
     """(2 L,) mask of the nodes holding at least one query triangle."""
     slots = np.zeros(tree.n_leaves * LEAF_SIZE, dtype=bool)

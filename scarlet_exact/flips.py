@@ -7,11 +7,13 @@ proposed only if
 
 * the surface stays a closed 2-manifold: the neighbour exists, c ≠ d and the edge cd
   is not already there;
-* nothing folds and the surface moves by at most the tolerance: all four triangles face
-  the direction "up" of the old pair's mean normal, so both pairs are graphs over the
-  same region of the plane normal to it (bounded by the loop a c b d); the distance
-  between them is then at most the spread of a, b, c, d along "up", which must not
-  exceed the tolerance;
+* nothing folds and the surface moves by at most the tolerance: either all four
+  triangles face the direction "up" of the old pair's mean normal, so both pairs are
+  graphs over the same region of the plane normal to it (bounded by the loop a c b d),
+  and the distance between them, at most the spread of a, b, c, d along "up", does not
+  exceed the tolerance; or the pair is a hinge (:func:`_hinge`): c lies within the
+  tolerance of the edge ab, as a cap's corner does, and both new triangles face the way
+  the neighbour does (a cap on a crease);
 * the pair gets better: the smallest angle of the two new triangles exceeds that of the
   two old ones (so repeated rounds end).
 
@@ -26,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from scarlet_exact.mesh_checks import triangle_shape
+from scarlet_exact.mesh_checks import triangle_quality
 
 
 @dataclass(frozen=True)
@@ -52,16 +54,33 @@ def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("pd,pd->p", u, v)
 
 
-def _triple_keys(triangles: np.ndarray) -> np.ndarray:
-    """One key per triangle's vertex set (whatever the order of its corners)."""
-    ordered = np.ascontiguousarray(np.sort(triangles, axis=1), dtype=np.int64)
-    return ordered.view(np.dtype((np.void, 24))).ravel()
-
-
 def _find(sorted_keys: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions of ``keys`` in ``sorted_keys``, and whether each is there."""
     position = np.searchsorted(sorted_keys, keys).clip(max=len(sorted_keys) - 1)
     return position, sorted_keys[position] == keys
+
+
+def _directed_edges(faces: np.ndarray, n: np.int64) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted keys (start · n + end) of the directed edges of ``faces`` (corner k to
+    k + 1 of each face), and the corner slot (3 · face + k) of each sorted key."""
+    directed = (faces * n + np.roll(faces, -1, axis=1)).reshape(-1)
+    order = np.argsort(directed)
+    return directed[order], order
+
+
+def _has_face(
+    faces: np.ndarray, known: np.ndarray, order: np.ndarray, triangles: np.ndarray, n: np.int64
+) -> np.ndarray:
+    """Mask of the ``triangles`` (T, 3) whose three vertices are those of a face (in
+    either orientation): on a closed oriented surface that face holds the edge of the
+    first two corners one way or the other, with the third corner opposite it."""
+    a, b, c = triangles.T
+    result = np.zeros(len(triangles), dtype=bool)
+    for start, end in ((a, b), (b, a)):
+        position, found = _find(known, start * n + end)
+        slot = order[position]
+        result |= found & (faces[slot // 3, (slot % 3 + 2) % 3] == c)
+    return result
 
 
 def disjoint(owner: np.ndarray, vertex: np.ndarray, n_changes: int, n_vertices: int):
@@ -81,38 +100,66 @@ def _proposals(
     face: np.ndarray,
     k: np.ndarray,
     tolerance: float,
-    refused,
+    refused: np.ndarray,
+    editable_from: int,
+    limits: tuple[float, float],
 ):
     """Flips of edge k (corner k to k + 1) of each ``faces[face]`` that keep the surface a
-    2-manifold, fold nothing and move it by at most ``tolerance`` (module doc): the
-    flips, a mask of the allowed ones, and the smallest-angle sines before and after."""
+    2-manifold, fold nothing, move it by at most ``tolerance`` (module doc) and change
+    no face before row ``editable_from``: the flips, a mask of the allowed ones, and the
+    pair's quality before and after (the worse of its two triangles,
+    :func:`~scarlet_exact.mesh_checks.triangle_quality` with ``limits`` = (smallest
+    angle sine, smallest area))."""
     n = np.int64(len(vertices))
     a, b, c = faces[face, k], faces[face, (k + 1) % 3], faces[face, (k + 2) % 3]
-    directed = (faces * n + np.roll(faces, -1, axis=1)).reshape(-1)
-    order = np.argsort(directed)
-    known = directed[order]
+    known, order = _directed_edges(faces, n)
     position, found = _find(known, b * n + a)
     neighbour = order[position] // 3
     d = faces[neighbour, (order[position] % 3 + 2) % 3]
     edge = np.minimum(a, b) * n + np.maximum(a, b)
     ok = found & (c != d) & ~_find(known, c * n + d)[1] & ~_find(known, d * n + c)[1]
-    ok &= ~np.isin(edge, refused)
+    ok &= (face >= editable_from) & (neighbour >= editable_from) & ~np.isin(edge, refused)
     new_face, new_neighbour = np.column_stack([c, a, d]), np.column_stack([d, b, c])
     triangles = [faces[face], faces[neighbour], new_face, new_neighbour]
     normals = [face_normals(vertices, t) for t in triangles]
-    up = normals[0] + normals[1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        up /= np.linalg.norm(up, axis=1, keepdims=True)
-    for normal in normals:  # all four are graphs over one region of the plane normal to up
-        ok &= _dot(normal, up) > 0
-    level = np.column_stack([_dot(vertices[v], up) for v in (a, b, c, d)])
-    ok &= np.ptp(level, axis=1) <= tolerance  # the most the surface moves along up
+    ok &= _graph(vertices, (a, b, c, d), normals, tolerance) | _hinge(
+        vertices, (a, b, c), normals, tolerance
+    )
     old, new = (
-        np.minimum(triangle_shape(vertices[t1])[0], triangle_shape(vertices[t2])[0])
+        np.minimum(triangle_quality(vertices[t1], *limits), triangle_quality(vertices[t2], *limits))
         for t1, t2 in (triangles[:2], triangles[2:])
     )
     flips = Flips(face, neighbour, new_face, new_neighbour, edge)
     return flips, np.column_stack([a, b, c, d]), ok, old, new
+
+
+def _graph(vertices: np.ndarray, quad, normals, tolerance: float) -> np.ndarray:
+    """Flips whose four triangles all face the old pair's mean normal "up" (both pairs
+    are graphs over one region of the plane normal to it) with a, b, c, d spread by at
+    most ``tolerance`` along it (the most the surface moves)."""
+    up = normals[0] + normals[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up /= np.linalg.norm(up, axis=1, keepdims=True)
+    ok = np.ones(len(up), dtype=bool)
+    for normal in normals:
+        ok &= _dot(normal, up) > 0
+    level = np.column_stack([_dot(vertices[v], up) for v in quad])
+    return ok & (np.ptp(level, axis=1) <= tolerance)
+
+
+def _hinge(vertices: np.ndarray, corners, normals, tolerance: float) -> np.ndarray:
+    """Flips of a cap: c lies within ``tolerance`` of the flipped edge ab, between a
+    and b, and both new triangles face the way the neighbour (b, a, d) does. Every
+    point of the new pair is then within that distance of the (convex) neighbour, and
+    every point of the old pair within it of the new one: the surface moves no more,
+    even across a crease, where the two old triangles face different ways."""
+    a, b, c = (vertices[v] for v in corners)
+    edge = b - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = _dot(c - a, edge) / _dot(edge, edge)
+    foot = a + t[:, None] * edge
+    ok = (t > 0.0) & (t < 1.0) & (np.linalg.norm(c - foot, axis=1) <= tolerance)
+    return ok & (_dot(normals[2], normals[1]) > 0) & (_dot(normals[3], normals[1]) > 0)
 
 
 def _independent_flips(flips: Flips, quad, chosen: np.ndarray, n_vertices: int) -> Flips:
@@ -140,12 +187,18 @@ def sliver_flips(
     slivers: np.ndarray,
     tolerance: float,
     refused: np.ndarray,
+    editable_from: int = 0,
+    limits: tuple[float, float] = (np.sin(np.radians(1.0)), 0.0),
 ) -> Flips:
     """Independent flips of the longest edges of the triangles ``slivers`` that make the
-    pair better (see the module doc), leaving out the edges keyed in ``refused``."""
+    pair better (see the module doc; ``limits``: the smallest angle sine and area of a
+    triangle that is no sliver), leaving out the edges keyed in ``refused`` and the
+    faces before row ``editable_from``."""
     tri = vertices[faces[slivers]]
     k = np.argmax(np.linalg.norm(np.roll(tri, -1, axis=1) - tri, axis=2), axis=1)
-    flips, quad, ok, old, new = _proposals(vertices, faces, slivers, k, tolerance, refused)
+    flips, quad, ok, old, new = _proposals(
+        vertices, faces, slivers, k, tolerance, refused, editable_from, limits
+    )
     ok &= new > old
     chosen = np.flatnonzero(ok)[np.argsort(old[ok], kind="stable")]  # worst first
     return _independent_flips(flips, quad, chosen, len(vertices))
@@ -157,34 +210,34 @@ def unblocking_flips(
     blocked: np.ndarray,
     tolerance: float,
     refused: np.ndarray,
-    min_sine: float,
+    editable_from: int = 0,
+    limits: tuple[float, float] = (np.sin(np.radians(1.0)), 0.0),
 ) -> Flips:
     """Independent flips that open blocked collapses: for each edge (u, w) of ``blocked``
     whose ends have a third common neighbour x (the triangle u w x not being a face, the
     collapse would pinch the surface), a flip of edge ux or wx, so that x is no longer a
-    common neighbour. Flips making a triangle with a smaller angle sine than
-    ``min_sine`` are left out."""
+    common neighbour. Flips making a sliver (``limits``: the smallest angle sine and
+    area of a triangle that is no sliver), or changing a face before row
+    ``editable_from``, are left out."""
     n = np.int64(len(vertices))
     start = faces.reshape(-1)
     end = np.roll(faces, -1, axis=1).reshape(-1)
-    directed = start * n + end
-    order = np.argsort(directed)
-    known = directed[order]
+    known, order = _directed_edges(faces, n)
     neighbours = coo_matrix(
         (np.ones(len(start), dtype=np.int8), (start, end)), (len(vertices),) * 2
     ).tocsr()
     common = neighbours[blocked[:, 0]].multiply(neighbours[blocked[:, 1]]).tocoo()
     u, w, x = blocked[common.row, 0], blocked[common.row, 1], common.col
     # x is an opposite corner of edge uw when u w x is a face.
-    beside = np.isin(_triple_keys(np.column_stack([u, w, x])), _triple_keys(faces))
+    beside = _has_face(faces, known, order, np.column_stack([u, w, x]), n)
     u, w, x = u[~beside], w[~beside], x[~beside]
     ends = np.concatenate([np.column_stack([u, x]), np.column_stack([w, x])])
     position, found = _find(known, ends[:, 0] * n + ends[:, 1])
     corner = order[position[found]]
     flips, quad, ok, _, new = _proposals(
-        vertices, faces, corner // 3, corner % 3, tolerance, refused
+        vertices, faces, corner // 3, corner % 3, tolerance, refused, editable_from, limits
     )
-    ok &= new >= min_sine
+    ok &= new >= 1.0
     chosen = np.flatnonzero(ok)[np.argsort(-new[ok], kind="stable")]  # best first
     return _independent_flips(flips, quad, chosen, len(vertices))
 
@@ -233,7 +286,8 @@ def valence3_removals(
     p = faces[fan, (rotate + 1) % 3]  # each face is (vertex, p, q): the ring p -> q
     q0 = faces[fan[:, 0], (rotate[:, 0] + 2) % 3]
     new_face = np.column_stack([p[:, 0], q0, p[:, 1] + p[:, 2] - q0])  # the third: p1 + p2 - q0
-    ok = ~np.isin(_triple_keys(new_face), _triple_keys(faces))
+    known, order = _directed_edges(faces, np.int64(n))
+    ok = ~_has_face(faces, known, order, new_face, np.int64(n))
     normal = face_normals(vertices, new_face)
     for k in range(3):
         ok &= _dot(face_normals(vertices, faces[fan[:, k]]), normal) > 0

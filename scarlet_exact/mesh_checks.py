@@ -8,6 +8,7 @@ the triangle arrays as the STL stores them.
   watertight) and pinch vertices (parts meeting at a point).
 * :func:`bodies`: connected bodies (faces joined by shared edges), as slicers count
   them, and the number of handles.
+* :func:`small_cavities`: enclosed voids smaller than a size (filled before printing).
 * :func:`sliver_faces`: triangles with an angle or an area below a threshold.
 * :func:`self_intersections`: faces that cross a face they share no edge with, by a float64
   triangle–triangle test with a tolerance over candidate pairs from a tree of
@@ -15,6 +16,8 @@ the triangle arrays as the STL stores them.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -50,13 +53,14 @@ def stl_surface(
     )
     tri = inverse.reshape(-1)[np.asarray(faces, dtype=np.int64)]
     keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])
-    return rounded[first], _cancel_fins(tri[keep]), np.flatnonzero(counts > 1)
+    return rounded[first], cancel_fins(tri[keep]), np.flatnonzero(counts > 1)
 
 
-def _cancel_fins(tri: np.ndarray) -> np.ndarray:
+def cancel_fins(tri: np.ndarray) -> np.ndarray:
     """Drop pairs of triangles on the same three vertices with opposite orientation.
 
-    Such a pair encloses no volume: it is what remains of a sliver flattened by rounding.
+    Such a pair encloses no volume: it is what remains of a sliver flattened by rounding,
+    or of a tiny tetrahedral body whose edge the sliver clean-up collapsed.
     """
     ordered = np.sort(tri, axis=1)
     _, group, size = np.unique(ordered, axis=0, return_inverse=True, return_counts=True)
@@ -160,6 +164,38 @@ def bodies(faces: np.ndarray) -> tuple[np.ndarray, int]:
     return label, max(int(n_bodies - euler // 2), 0)
 
 
+@dataclass(frozen=True)
+class Cavities:
+    """Enclosed voids of a surface: ``faces`` (M,) masks their faces; ``count`` of them
+    and their total ``volume`` (positive)."""
+
+    faces: np.ndarray
+    count: int
+    volume: float
+
+
+def small_cavities(vertices: np.ndarray, faces: np.ndarray, size: float) -> Cavities:
+    """The enclosed voids of a closed surface whose bounding box is smaller than ``size``
+    on every side: bodies (:func:`bodies`) of negative volume, their faces turned inwards.
+
+    A union of nearly touching meshes can trap such voids, micrometres across, where
+    particles meet; a printer fills them, a slicer counts each as a part.
+    """
+    tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    label, _ = bodies(faces)
+    if len(label) == 0:
+        return Cavities(np.zeros(0, dtype=bool), 0, 0.0)
+    n_bodies = int(label.max()) + 1
+    signed = np.einsum("pd,pd->p", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
+    volume = np.bincount(label, weights=signed, minlength=n_bodies)
+    low = np.full((n_bodies, 3), np.inf)
+    high = np.full((n_bodies, 3), -np.inf)
+    np.minimum.at(low, label, tri.min(axis=1))
+    np.maximum.at(high, label, tri.max(axis=1))
+    void = (volume < 0.0) & ((high - low).max(axis=1) < size)
+    return Cavities(void[label], int(void.sum()), float(-volume[void].sum()))
+
+
 def triangle_shape(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Sine of the smallest angle and area of triangles (P, 3, 3).
 
@@ -175,14 +211,24 @@ def triangle_shape(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.nan_to_num(sine, nan=0.0), 0.5 * twice_area
 
 
+def triangle_quality(tri: np.ndarray, min_sine: float, min_area: float) -> np.ndarray:
+    """How far triangles (P, 3, 3) are from being slivers: the smaller of (sine of the
+    smallest angle) / ``min_sine`` and area / ``min_area`` (no area limit when
+    ``min_area`` is 0). Below 1 for a sliver."""
+    sine, area = triangle_shape(tri)
+    quality = sine / min_sine
+    if min_area > 0.0:
+        quality = np.minimum(quality, area / min_area)
+    return quality
+
+
 def sliver_faces(
     vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, min_area: float
 ) -> np.ndarray:
     """Indices of the triangles with an angle below ``min_angle_deg`` or an area below
     ``min_area`` (in the units of ``vertices`` squared)."""
     tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
-    sine, area = triangle_shape(tri)
-    return np.flatnonzero((sine < np.sin(np.radians(min_angle_deg))) | (area < min_area))
+    return np.flatnonzero(triangle_quality(tri, np.sin(np.radians(min_angle_deg)), min_area) < 1.0)
 
 
 def self_intersections(

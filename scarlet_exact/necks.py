@@ -33,9 +33,14 @@ from scarlet_exact.proximity import PlacedSurface, TreeCache, closest_points
 
 
 def _unit_ball() -> np.ndarray:
-    """Icosphere points scaled so that their hull contains the unit ball (its faces are
-    at distance ≥ 1 from the centre): a capsule is never thinner than asked."""
-    points = np.asarray(trimesh.creation.icosphere(subdivisions=1).vertices, dtype=float)
+    """Icosahedron corners scaled so that their hull contains the unit ball (its faces
+    are at distance ≥ 1 from the centre): a capsule is never thinner than asked.
+
+    Twenty faces, not a finer ball: the part of a neck left outside two nearly touching
+    particles is a thin band around it, and every ball face the band crosses is cut into
+    slivers. On 27Sk21 loose (750 particles) an 80-face ball left 48,402 slivers for the
+    clean-up, the icosahedron 19,658 (and the clean-up takes half the time)."""
+    points = np.asarray(trimesh.creation.icosphere(subdivisions=0).vertices, dtype=float)
     inradius = float(-ConvexHull(points).equations[:, 3].max())
     return points / inradius
 

@@ -26,9 +26,12 @@ feature f (mm):
    particles first (the solid), then the necks (the bond volume is the difference).
 4. **Slivers** (triangles with an angle < 1° or an area < (f/20)², left where necks cut
    particle faces) are collapsed or flipped away by :mod:`scarlet_exact.slivers` (no
-   vertex moves more than f / 10, no flip moves the surface more than that, every change
-   re-checked for crossings); the few left are counted and noted (slicers accept them;
-   they do not make the file unprintable).
+   change moves the surface more than f / 10, every change re-checked for crossings);
+   any left (none on the aggregates measured) are counted and noted (slicers accept
+   them; they do not make the file unprintable).
+   Before it, the surface is rounded to float32 as the STL stores it (so the clean-up
+   sees what a slicer reads), and enclosed voids smaller than f on every side (trapped
+   where particles nearly touch; a slicer would count each as a part) are filled.
 5. **Checks** of the file as written, as a slicer and a mesh checker see it
    (:mod:`scarlet_exact.mesh_checks`, float32 coordinates with equal positions merged):
    watertight, no pinch points, one body (faces joined by shared edges, the count
@@ -67,8 +70,8 @@ DETAIL_FRACTION = 1.0 / 10.0
 #: Surface tolerance of the clean-up, as a fraction of the minimum feature (also the
 #: sliver-area scale of the checks: area < (f / 20)²).
 TOLERANCE_FRACTION = 1.0 / 20.0
-#: Longest edge collapsed to remove a sliver, as a fraction of the minimum feature (the
-#: most a vertex moves; slivers by area have edges up to about 1.5 (f / 20)).
+#: The most one change of the sliver clean-up may move the surface, as a fraction of the
+#: minimum feature (:mod:`scarlet_exact.slivers`).
 COLLAPSE_FRACTION = 1.0 / 10.0
 #: Tolerance of the crossing check, as a fraction of the minimum feature: far below the
 #: print resolution, far above float32 rounding at print scale.
@@ -145,7 +148,8 @@ class PrintReport:
     print
         The print facts: scale (mm per model unit), the target's settings, surface
         tolerance, printed volume (mm³) and mass (g), neck diameters at print scale
-        (min, median, max) and the particles smaller than the minimum feature.
+        (min, median, max), the particles smaller than the minimum feature and the
+        enclosed voids filled.
     notes
         Remarks on the way.
     """
@@ -408,20 +412,27 @@ def _write_and_check(
     del mesh, union
     low, high = model_vertices.min(axis=0), model_vertices.max(axis=0)
     scale = target.scale(float((high - low).max()))
-    # One solid: the print file is the model file shifted to the origin and scaled.
+    # One solid: the print file is the model file shifted to the origin and scaled,
+    # rounded to float32 first, so that the clean-up works on what the STL stores.
     feature = target.min_feature_mm
+    vertices, faces, merged = mesh_checks.stl_surface((model_vertices - low) * scale, model_faces)
+    del model_vertices, model_faces
+    pinch_suspects = vertices[merged]
+    voids = mesh_checks.small_cavities(vertices, faces, feature)
+    faces = faces[~voids.faces]
     with progress.task("removing slivers", total=1, unit="step") as bar:
-        print_vertices, model_faces = remove_slivers(
-            (model_vertices - low) * scale,
-            model_faces,
+        vertices, faces = remove_slivers(
+            vertices.astype(np.float64),
+            faces,
             MIN_ANGLE_DEG,
             (TOLERANCE_FRACTION * feature) ** 2,
             COLLAPSE_FRACTION * feature,
             CROSSING_FRACTION * feature,
         )
         bar.advance()
-    model_vertices = print_vertices / scale + low
-    vertices, faces, merged = mesh_checks.stl_surface(print_vertices, model_faces)
+    vertices = vertices.astype(np.float32)
+    merged = np.flatnonzero(_rows_in(vertices, pinch_suspects))
+    model_vertices, model_faces = vertices.astype(np.float64) / scale + low, faces
     with progress.task("checking the print file", total=1, unit="step") as bar:
         checks = _check_surface(vertices, faces, merged, feature)
         bar.advance()
@@ -465,6 +476,12 @@ def _write_and_check(
             "sizes_mm": [float(v) for v in small],
             "rule": "maximum length below min_feature_mm at print scale (kept, reported)",
         },
+        "voids_filled": {
+            "count": voids.count,
+            "volume_mm3": voids.volume,
+            "rule": "enclosed voids (where particles nearly touch) smaller than "
+            "min_feature_mm on every side: a printer fills them",
+        },
     }
     return PrintReport(
         path=str(model_path),
@@ -492,6 +509,15 @@ def _write_and_check(
         print=facts,
         notes=tuple(_notes(checks, feature)),
     )
+
+
+def _rows_in(rows: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """Mask of the float32 rows (N, 3) of ``rows`` equal to a row of ``table``."""
+
+    def key(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a, dtype=np.float32).view(np.dtype((np.void, 12))).ravel()
+
+    return np.isin(key(rows), key(table))
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ from scarlet_exact.backend import ExactBackend
 from scarlet_exact.mesh_checks import (
     self_intersections,
     sliver_faces,
+    small_cavities,
     stl_surface,
     surface_defects,
 )
@@ -63,12 +64,10 @@ def _reload(path) -> trimesh.Trimesh:
 def assert_print_ready(report, folder, target: PrintTarget) -> None:
     """What a lab checks: one closed body, no self-intersection (our own test and
     MeshLab's, when installed), every neck at least the minimum feature at print scale,
-    the print's longest side equal to size_mm, and volume = solid + bond volume. Slivers
-    the clean-up could not remove (a few per ten thousand faces at most) are noted, and
-    do not stop a print."""
+    the print's longest side equal to size_mm, volume = solid + bond volume, and no
+    sliver (no angle under 1°, no area under (f/20)², in the float32 file)."""
     assert report.printable, report.reasons
-    assert report.slivers <= 5e-4 * report.n_triangles
-    assert (report.slivers > 0) == any("sliver triangles" in note for note in report.notes)
+    assert report.slivers == 0 and report.notes == ()
     assert report.watertight and report.n_bodies == 1 and report.pinch_points == 0
     assert report.self_intersections == 0
     facts = report.print
@@ -124,10 +123,6 @@ def test_coated_aggregate_prints_as_one_watertight_body(coated, tmp_path) -> Non
     facts = report.print
     assert facts["mass_g"] == pytest.approx(facts["volume_mm3"] * 1e-3 * 1.24, rel=1e-9)
     assert facts["too_small"]["count"] == 0
-    # Neck seams left 5,952 slivers (5 % of the faces) before the clean-up: 18 remain,
-    # each blocked (its collapse would pinch the surface or cross a face, no flip or
-    # vertex removal within the tolerance improves it).
-    assert report.slivers <= 3e-4 * report.n_triangles
 
 
 def test_print_disabled_writes_only_the_model_file(touching_pair, tmp_path) -> None:
@@ -269,3 +264,20 @@ def test_rounding_fins_are_cancelled() -> None:
     vertices, faces, _ = stl_surface(box.vertices, np.vstack([box.faces, fin]))
     assert len(faces) == len(box.faces)
     assert surface_defects(faces, len(vertices)) == (0, 0)
+
+
+def test_only_enclosed_voids_smaller_than_the_feature_are_filled() -> None:
+    outer = trimesh.creation.box(extents=(10.0, 10.0, 10.0))
+    small = trimesh.creation.box(extents=(0.1, 0.2, 0.3))
+    small.invert()  # a void: faces turned inwards, negative volume
+    large = trimesh.creation.box(extents=(2.0, 2.0, 2.0))
+    large.apply_translation((3.0, 0.0, 0.0))
+    large.invert()
+    tiny_body = trimesh.creation.box(extents=(0.1, 0.1, 0.1))  # a grain, not a void
+    tiny_body.apply_translation((20.0, 0.0, 0.0))
+    parts = trimesh.util.concatenate([outer, small, large, tiny_body])
+    voids = small_cavities(parts.vertices, parts.faces, 0.4)
+    assert voids.count == 1 and voids.volume == pytest.approx(0.006, rel=1e-9)
+    assert voids.faces.sum() == len(small.faces)
+    assert np.array_equal(parts.faces[voids.faces], parts.faces[12:24])
+    assert small_cavities(parts.vertices, parts.faces, 0.25).count == 0  # 0.3 mm long

@@ -83,3 +83,33 @@ def test_disjoint_changes_share_no_vertex() -> None:
     owner = np.array([0, 0, 1, 1, 2, 2])
     vertex = np.array([1, 2, 2, 3, 4, 5])
     assert flips.disjoint(owner, vertex, 3, 6).tolist() == [True, False, True]
+
+
+def test_a_cap_on_a_crease_is_flipped_as_a_hinge() -> None:
+    # A cube's top face split at c, 1e-4 inside the top from the middle of a cube edge
+    # ab: the cap (a, b, c) lies on the crease, its neighbour across ab on a side face.
+    box = trimesh.creation.box()
+    vertices, faces = np.asarray(box.vertices), np.asarray(box.faces)
+    top = np.flatnonzero(np.isclose(vertices[faces][:, :, 2], 0.5).all(axis=1))[0]
+    a, b, x = faces[top]
+    if not np.isclose(np.linalg.norm(vertices[a] - vertices[b]), 1.0):
+        a, b, x = b, x, a  # take a side of the square, not its diagonal
+    middle = 0.5 * (vertices[a] + vertices[b])
+    towards = vertices[x] - middle
+    towards -= (towards @ (vertices[b] - vertices[a])) * (vertices[b] - vertices[a])
+    c = len(vertices)
+    vertices = np.vstack([vertices, middle + 1e-4 * towards / np.linalg.norm(towards)])
+    faces = np.vstack([[[a, b, c], [b, x, c], [x, a, c]], np.delete(faces, top, axis=0)])
+    assert sliver_faces(vertices, faces, 1.0, 0.0).tolist() == [0]
+    # The two old faces face different ways: only the hinge rule allows the flip.
+    flip = flips.sliver_flips(vertices, faces, np.array([0]), 1e-3, np.zeros(0, np.int64))
+    assert len(flip.face) == 1
+    assert (
+        len(flips.sliver_flips(vertices, faces, np.array([0]), 1e-5, np.zeros(0, np.int64)).face)
+        == 0
+    )
+    clean_vertices, clean_faces = remove_slivers(vertices, faces, 1.0, 0.0, 1e-3, 1e-9)
+    assert len(sliver_faces(clean_vertices, clean_faces, 1.0, 0.0)) == 0
+    assert surface_defects(clean_faces, len(clean_vertices)) == (0, 0)
+    volume = trimesh.Trimesh(clean_vertices, clean_faces, process=False).volume
+    assert abs(volume - 1.0) < 1e-4  # the flip sweeps a sliver of the cube's corner
