@@ -100,14 +100,20 @@ def _export(folder: Path, out: Path) -> dict:
     elapsed = time.perf_counter() - began
     peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     report = json.loads((out / "export.json").read_text())["printable"]
+    phases = json.loads(phases_file.read_text())
+    # Resetting the phase peaks (clear_refs) resets the one rusage reports too: the
+    # export's peak is the largest of the phases' and what rusage saw after the last.
+    peaks = [p["peak_gb"] for p in phases if p["peak_gb"] is not None]
+    if peak_kb > before:
+        peaks.append(peak_kb / 2**20)
     return {
         "folder": str(folder),
         "n_particles": report["n_particles"],
         "export_s": elapsed,
         "per_particle_ms": 1e3 * elapsed / report["n_particles"],
-        "peak_rss_gb": peak_kb / 2**20 if peak_kb > before else None,
+        "peak_rss_gb": max(peaks) if peaks else None,
         "memory_estimate_gb": report["memory_estimate_bytes"] / 2**30,
-        "phases": json.loads(phases_file.read_text()),
+        "phases": phases,
         "n_triangles": report["n_triangles"],
         "n_bonds": report["n_bonds"],
         "stl_mb": (out / "aggregate_print.stl").stat().st_size / 1e6,

@@ -14,8 +14,9 @@ proposed only if
   exceed the tolerance; or the pair is a hinge (:func:`_hinge`): c lies within the
   tolerance of the edge ab, as a cap's corner does, and both new triangles face the way
   the neighbour does (a cap on a crease);
-* the pair gets better: the smallest angle of the two new triangles exceeds that of the
-  two old ones (so repeated rounds end).
+* the pair gets better: the worse quality of the two new triangles (smallest angle and
+  area over their limits, :func:`~scarlet_exact.mesh_checks.triangle_quality`) exceeds
+  that of the two old ones (so repeated rounds end).
 
 The proposals of a round share no vertex (worst triangles first), so they are applied at
 once; the caller checks them for crossings (:mod:`scarlet_exact.slivers`).

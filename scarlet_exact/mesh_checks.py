@@ -193,7 +193,7 @@ def small_cavities(vertices: np.ndarray, faces: np.ndarray, size: float) -> Cavi
     np.minimum.at(low, label, tri.min(axis=1))
     np.maximum.at(high, label, tri.max(axis=1))
     void = (volume < 0.0) & ((high - low).max(axis=1) < size)
-    return Cavities(void[label], int(void.sum()), float(-volume[void].sum()))
+    return Cavities(void[label], int(void.sum()), max(float(-volume[void].sum()), 0.0))
 
 
 def triangle_shape(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -46,9 +46,9 @@ def _unit_ball() -> np.ndarray:
 
 
 _BALL = _unit_ball()
-#: Triangles a neck adds to the union: its capsule (about 86) and the cuts it makes in
-#: the particle faces (measured 150 to 157 in all on 27Sk21 loose, 750 and 5,210).
-NECK_TRIANGLES = 160
+#: Triangles a neck adds to the union: its capsule (20 to 40) and the cuts it makes in
+#: the particle faces (measured 89 and 93 in all on 27Sk21 loose, 750 and 5,210).
+NECK_TRIANGLES = 100
 
 
 @dataclass(frozen=True)

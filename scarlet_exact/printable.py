@@ -67,15 +67,19 @@ from scarlet_exact.union import check_memory, unite
 #: Surface tolerance of the simplification, as a fraction of the minimum feature (see
 #: the module doc).
 DETAIL_FRACTION = 1.0 / 10.0
-#: Surface tolerance of the clean-up, as a fraction of the minimum feature (also the
-#: sliver-area scale of the checks: area < (f / 20)²).
+#: Sliver-area scale of the checks and the clean-up, as a fraction of the minimum
+#: feature: a triangle with an area under (f / 20)² is a sliver.
 TOLERANCE_FRACTION = 1.0 / 20.0
 #: The most one change of the sliver clean-up may move the surface, as a fraction of the
 #: minimum feature (:mod:`scarlet_exact.slivers`).
 COLLAPSE_FRACTION = 1.0 / 10.0
-#: Tolerance of the crossing check, as a fraction of the minimum feature: far below the
-#: print resolution, far above float32 rounding at print scale.
-CROSSING_FRACTION = 1e-3 * TOLERANCE_FRACTION
+#: Tolerance of the crossing checks (the clean-up's and the file's), as a fraction of the
+#: minimum feature: 1e-9 mm at f = 0.4 mm. The checks work on the float32 coordinates
+#: the STL stores, so no rounding is left to allow for; far above float64 rounding, far
+#: below a float32 step at print scale (4e-6 mm at 50 mm). MeshLab's test, which has
+#: no tolerance, then flags nothing (with 2e-5 mm the clean-up left 6 faces on 27Sk21
+#: loose, 750 particles, that touched by less and MeshLab flagged).
+CROSSING_FRACTION = 2.5e-9
 #: Smallest angle of a printable triangle (degrees).
 MIN_ANGLE_DEG = 1.0
 #: Simplification tolerance levels per factor 2 (shared copies per shape).

@@ -10,9 +10,9 @@ The clean-up works on patches around the slivers left (:mod:`scarlet_exact.patch
 cut anew, smaller, as they go. Each round applies, at once (vectorised), sets of changes
 that share no vertex (ring), each moving the surface by at most the tolerance:
 
-* **edge collapses** of the edges of slivers up to :data:`LONGEST_COLLAPSE` tolerances
-  long (:func:`_collapses`): edge (u, v) keeps u and moves v onto it, the two faces on
-  the edge vanish; allowed only if u and v have exactly two common neighbours (the link
+* **edge collapses** of the edges of slivers (up to :data:`LONGEST_COLLAPSE`
+  tolerances long, :func:`_collapses`): edge (u, v) keeps u and moves v onto it, the
+  two faces on the edge vanish; allowed only if u and v have exactly two common neighbours (the link
   condition: the surface stays a closed 2-manifold), no face around v turns over, and v
   lies within the tolerance of the plane of every face it moves into;
 * **edge flips** (:mod:`scarlet_exact.flips`): the longest edge of a sliver when the
@@ -27,11 +27,12 @@ changes that made one are undone (and not tried again in that patch). Rounds go 
 until no change is left to try; a patch that is stuck is cut again with more rings
 (:data:`PATCH_RINGS`), and the slivers that then remain are blocked (every change would
 cross a face, pinch the surface or move it too far). The changes compound: a vertex
-removed from the surface may end up to a few tolerances from the final one.
+removed from the surface may end up farther than one tolerance from the final one.
 
-On 27Sk21 loose (750 particles) at 50 mm with f = 0.4 mm, 48,402 slivers become 0 in
-about 23 s; the removed vertices lie within 0.018 mm (99 %) and 0.056 mm (all) of the
-final surface, and the volume changes by 2.5e-5.
+On 27Sk21 loose (750 particles) at 50 mm with f = 0.4 mm, 19,658 slivers become 0 in
+about 14 s; the vertices removed lie within 0.017 mm (99 %) and 0.026 mm (all) of the
+final surface. On the full coating (5,210 particles) 61 of 235,000 remain, at sharp
+folds where several particles and necks meet.
 """
 
 from __future__ import annotations
@@ -51,9 +52,10 @@ PATCH_RINGS = (2, 4)
 #: A patch is cut anew, smaller, once its slivers are down to 1 / RECUT of those it was
 #: cut around.
 RECUT = 4
-#: Longest edge collapsed, in surface tolerances (the moved vertex must lie within one
-#: tolerance of the faces it moves into).
-LONGEST_COLLAPSE = 3.0
+#: Longest edge collapsed, in surface tolerances (the minimum feature at the export's
+#: f / 10): what bounds the surface's move is that the moved vertex lies within one
+#: tolerance of the faces it moves into, so a long edge goes where the surface is flat.
+LONGEST_COLLAPSE = 10.0
 #: Times a round is re-checked after undoing the collapses that made a crossing.
 _ATTEMPTS = 4
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -57,6 +58,9 @@ def touching_pair(backend):
     return Aggregate(core, [moved]), {SPHERE: body.shape}
 
 
+DATA = Path(__file__).parent / "data"
+
+
 def _reload(path) -> trimesh.Trimesh:
     return trimesh.load(path, file_type="stl")
 
@@ -87,7 +91,7 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     header = (folder / "aggregate_print.stl").read_bytes()[:80].decode("ascii")
     assert "millimetres" in header and f"{scale:.6g} mm per model unit" in header
     vertices, faces, _ = stl_surface(stl.vertices, stl.faces)
-    touching = CROSSING_FRACTION * target.min_feature_mm  # a few float32 steps at print scale
+    touching = CROSSING_FRACTION * target.min_feature_mm  # 1e-9 mm at f = 0.4 mm
     assert len(self_intersections(vertices, faces, touching)) == 0
     sliver_area = (target.min_feature_mm / 20) ** 2
     assert len(sliver_faces(vertices, faces, 1.0, sliver_area)) == report.slivers
@@ -98,10 +102,8 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     meshes = pymeshlab.MeshSet()
     meshes.add_mesh(pymeshlab.Mesh(np.asarray(vertices, float), np.asarray(faces, np.int32)))
     meshes.compute_selection_by_self_intersections_per_face()
-    # MeshLab's test has no tolerance: it flags faces meeting at float32 rounding depth,
-    # which ours finds too at 1e-9 mm (and counts as touching at the export's tolerance).
-    flagged = np.flatnonzero(meshes.current_mesh().face_selection_array())
-    assert np.isin(flagged, self_intersections(vertices, faces, 1e-9)).all()
+    # MeshLab's test has no tolerance; ours, at 1e-9 mm on the same float32 file, agrees.
+    assert meshes.current_mesh().selected_face_number() == 0
 
 
 def test_coated_aggregate_prints_as_one_watertight_body(coated, tmp_path) -> None:
@@ -281,3 +283,20 @@ def test_only_enclosed_voids_smaller_than_the_feature_are_filled() -> None:
     assert voids.faces.sum() == len(small.faces)
     assert np.array_equal(parts.faces[voids.faces], parts.faces[12:24])
     assert small_cavities(parts.vertices, parts.faces, 0.25).count == 0  # 0.3 mm long
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "27Sk21_loose_exact_100.json",  # exact backend: contacts within the tolerance
+        "27Sk21_loose_spheres_50.json",  # sphere backend: meshes overlap or leave gaps
+    ],
+)
+def test_real_aggregates_print_clean(name, tmp_path) -> None:
+    # 27Sk21 loose: the scanned, non-convex core and the study's ash shapes.
+    aggregate = Aggregate.load(DATA / name)
+    shapes = {spec: load_shape(spec, ".") for spec in aggregate.shapes()}
+    target = PrintTarget()
+    report = export_aggregate(aggregate, shapes, tmp_path, target=target)
+    assert_print_ready(report, tmp_path, target)
+    assert report.n_bonds >= len(aggregate.particles)  # every particle is bonded
