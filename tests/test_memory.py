@@ -41,15 +41,15 @@ def test_exact_export_too_big_for_memory_is_refused_before_anything_is_written(
 def test_the_full_27sk21_exact_export_fits_24_gb_and_is_refused_clearly_below(monkeypatch):
     """The estimate of the 5,210-particle 27Sk21 loose export at 50 mm (1,010,454
     simplified particle triangles and 9,093 necks, measured) fits a 24 GB machine; on
-    one with 4 GB free it is refused before the union, naming the file and the way out."""
+    one with 3 GB free it is refused before the union, naming the file and the way out."""
     n_triangles = 1_010_454 + NECK_TRIANGLES * 9_093
     monkeypatch.setattr(scarlet.memory, "available_bytes", lambda: 24 * 2**30)
     need = check_memory(n_triangles, "out/aggregate.stl", LATER_BYTES_PER_TRIANGLE)
     assert 2**30 < need < 0.5 * 24 * 2**30
-    monkeypatch.setattr(scarlet.memory, "available_bytes", lambda: 4 * 2**30)
+    monkeypatch.setattr(scarlet.memory, "available_bytes", lambda: 3 * 2**30)
     with pytest.raises(
         ScarletError,
-        match=r"^out/aggregate.stl: the union of 2,465,334 triangles needs about \d+\.\d GB "
-        r"of memory and 4\.0 GB is available: .*stl = false",
+        match=rf"^out/aggregate.stl: the union of {n_triangles:,} triangles needs about "
+        r"\d+\.\d GB of memory and 3\.0 GB is available: .*stl = false",
     ):
         check_memory(n_triangles, "out/aggregate.stl", LATER_BYTES_PER_TRIANGLE)

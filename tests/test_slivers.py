@@ -85,31 +85,26 @@ def test_disjoint_changes_share_no_vertex() -> None:
     assert flips.disjoint(owner, vertex, 3, 6).tolist() == [True, False, True]
 
 
-def test_a_cap_on_a_crease_is_flipped_as_a_hinge() -> None:
-    # A cube's top face split at c, 1e-4 inside the top from the middle of a cube edge
-    # ab: the cap (a, b, c) lies on the crease, its neighbour across ab on a side face.
-    box = trimesh.creation.box()
-    vertices, faces = np.asarray(box.vertices), np.asarray(box.faces)
-    top = np.flatnonzero(np.isclose(vertices[faces][:, :, 2], 0.5).all(axis=1))[0]
-    a, b, x = faces[top]
-    if not np.isclose(np.linalg.norm(vertices[a] - vertices[b]), 1.0):
-        a, b, x = b, x, a  # take a side of the square, not its diagonal
-    middle = 0.5 * (vertices[a] + vertices[b])
-    towards = vertices[x] - middle
-    towards -= (towards @ (vertices[b] - vertices[a])) * (vertices[b] - vertices[a])
-    c = len(vertices)
-    vertices = np.vstack([vertices, middle + 1e-4 * towards / np.linalg.norm(towards)])
-    faces = np.vstack([[[a, b, c], [b, x, c], [x, a, c]], np.delete(faces, top, axis=0)])
-    assert sliver_faces(vertices, faces, 1.0, 0.0).tolist() == [0]
-    # The two old faces face different ways: only the hinge rule allows the flip.
-    flip = flips.sliver_flips(vertices, faces, np.array([0]), 1e-3, np.zeros(0, np.int64))
-    assert len(flip.face) == 1
-    assert (
-        len(flips.sliver_flips(vertices, faces, np.array([0]), 1e-5, np.zeros(0, np.int64)).face)
-        == 0
+def test_a_pair_across_a_crease_is_flipped_as_a_hinge(monkeypatch) -> None:
+    # Two faces (a, b, c) and (b, a, d) of the 27Sk21 loose print (mm, relative to a):
+    # their normals are 108° apart, so they are no graph over one plane, but c lies 0.002
+    # from the edge ab, between a and b: the flip moves the surface by no more.
+    vertices = np.array(
+        [
+            [0.0, 0.0, 0.0],
+            [2.661e-3, 6.97e-3, -2.831e-3],
+            [2.016e-3, 8.2e-5, -9.55e-4],
+            [-3.96e-3, -1.0364e-2, -8.644e-3],
+        ]
     )
-    clean_vertices, clean_faces = remove_slivers(vertices, faces, 1.0, 0.0, 1e-3, 1e-9)
-    assert len(sliver_faces(clean_vertices, clean_faces, 1.0, 0.0)) == 0
-    assert surface_defects(clean_faces, len(clean_vertices)) == (0, 0)
-    volume = trimesh.Trimesh(clean_vertices, clean_faces, process=False).volume
-    assert abs(volume - 1.0) < 1e-4  # the flip sweeps a sliver of the cube's corner
+    faces = np.array([[0, 1, 2], [1, 0, 3]])
+    limits = (np.sin(np.radians(1.0)), 4e-4)
+    assert sliver_faces(vertices, faces, 1.0, 4e-4).tolist() == [0, 1]
+    none = np.zeros(0, np.int64)
+    flip = flips.sliver_flips(vertices, faces, np.array([0]), 0.04, none, 0, limits)
+    assert flip.new_face.tolist() == [[2, 0, 3]] and flip.new_neighbour.tolist() == [[3, 1, 2]]
+    # c is 0.002 from ab: a tolerance below that refuses the flip.
+    assert len(flips.sliver_flips(vertices, faces, np.array([0]), 1e-3, none, 0, limits).face) == 0
+    # Without the hinge rule no flip is allowed (the faces face different ways).
+    monkeypatch.setattr(flips, "_hinge", lambda v, corners, normals, tol: np.zeros(1, bool))
+    assert len(flips.sliver_flips(vertices, faces, np.array([0]), 0.04, none, 0, limits).face) == 0
