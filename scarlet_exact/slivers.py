@@ -261,7 +261,13 @@ def _clean(
         if (~undone).any():
             bad = rule.slivers(vertices, faces, n_frozen)
         flip = flips.sliver_flips(
-            vertices, faces, bad, tolerance, refused_flips, n_frozen, rule.limits
+            vertices,
+            faces,
+            bad,
+            tolerance,
+            refused_flips,
+            editable_from=n_frozen,
+            limits=rule.limits,
         )
         if (~undone).any():  # the blocked edges may have changed: open them next round
             blocked = blocked[:0]
@@ -271,7 +277,8 @@ def _clean(
             blocked,
             tolerance,
             refused_flips,
-            np.sin(np.radians(rule.min_angle_deg)),
+            editable_from=n_frozen,
+            limits=rule.limits,
         )
         flip = flips.merge(flip, unblock, len(vertices))
         faces, unflipped = _apply_checked(
