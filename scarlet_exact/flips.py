@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from scarlet_exact.mesh_checks import triangle_quality
+from scarlet_exact.mesh_checks import triangle_quality, vertex_faces
 
 
 @dataclass(frozen=True)
@@ -271,13 +271,7 @@ def valence3_removals(
     fan covers (nothing folds).
     """
     n = len(vertices)
-    incidence = coo_matrix(
-        (
-            np.ones(faces.size, dtype=np.int8),
-            (faces.reshape(-1), np.repeat(np.arange(len(faces)), 3)),
-        ),
-        (n, len(faces)),
-    ).tocsr()
+    incidence = vertex_faces(faces, n)
     valence = np.diff(incidence.indptr)  # faces around a vertex = its valence (closed)
     near = np.unique(faces[incidence[faces[slivers].reshape(-1)].tocoo().col])
     vertex = np.setdiff1d(near[valence[near] == 3], refused)

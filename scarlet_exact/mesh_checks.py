@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from scarlet_exact import compiled_crossings, crossings
@@ -79,6 +79,18 @@ def cancel_fins(tri: np.ndarray) -> np.ndarray:
         drop[members] = True
         drop[members[signs == np.sign(surplus)][: abs(surplus)]] = False
     return tri[~drop]
+
+
+def vertex_faces(faces: np.ndarray, n_vertices: int) -> csr_matrix:
+    """(V, M) vertex–face incidence of the triangles ``faces`` (M, 3): row v holds the
+    faces with a corner at v."""
+    return coo_matrix(
+        (
+            np.ones(faces.size, dtype=np.int8),
+            (faces.reshape(-1), np.repeat(np.arange(len(faces)), 3)),
+        ),
+        (n_vertices, len(faces)),
+    ).tocsr()
 
 
 def surface_defects(

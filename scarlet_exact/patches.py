@@ -24,9 +24,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse import csr_matrix
 
-from scarlet_exact import compiled_crossings, crossings
+from scarlet_exact import compiled_crossings, crossings, mesh_checks
 
 #: Most new faces tested against the outside at once (bounds the pair lists).
 QUERY_BATCH = 20_000
@@ -59,17 +59,6 @@ class Patch:
     frozen_ids: np.ndarray
 
 
-def _incidence(faces: np.ndarray, n_vertices: int) -> csr_matrix:
-    """(V, M) vertex–face incidence."""
-    return coo_matrix(
-        (
-            np.ones(faces.size, dtype=np.int8),
-            (faces.reshape(-1), np.repeat(np.arange(len(faces)), 3)),
-        ),
-        (n_vertices, len(faces)),
-    ).tocsr()
-
-
 def _faces_of(incidence: csr_matrix, vertex_mask: np.ndarray) -> np.ndarray:
     """Mask of the faces with a corner in ``vertex_mask``."""
     touched = np.zeros(incidence.shape[1], dtype=bool)
@@ -90,7 +79,7 @@ def local_patch(vertices: np.ndarray, faces: np.ndarray, seeds: np.ndarray, ring
         Editable faces reach this many edges beyond the seeds' corners.
     """
     n_vertices = len(vertices)
-    incidence = _incidence(faces, n_vertices)
+    incidence = mesh_checks.vertex_faces(faces, n_vertices)
     near = np.zeros(n_vertices, dtype=bool)
     near[faces[seeds].reshape(-1)] = True
     for _ in range(rings):

@@ -93,13 +93,7 @@ def _moves_within(
     left around the moved vertex keeps its orientation (positive normal dot product) and
     the moved vertex lies within ``tolerance`` of its plane (the surface moves by no
     more)."""
-    incidence = coo_matrix(
-        (
-            np.ones(faces.size, dtype=np.int8),
-            (faces.reshape(-1), np.repeat(np.arange(len(faces)), 3)),
-        ),
-        (len(vertices), len(faces)),
-    ).tocsr()
+    incidence = mesh_checks.vertex_faces(faces, len(vertices))
     ring = incidence[pairs[:, 1]].tocoo()
     old = faces[ring.col]
     new = np.where(old == pairs[ring.row, 1][:, None], pairs[ring.row, 0][:, None], old)
@@ -176,7 +170,7 @@ def remove_slivers(
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
-    rule = _Rule(min_angle_deg, min_area, tolerance, crossing_tol)
+    rule = _Rule(min_angle_deg, min_area, tolerance)
     level, stuck_at = 0, None
     while len(bad := rule.slivers(vertices, faces, 0)):
         if stuck_at is not None and len(bad) >= stuck_at:  # the last pass removed none
@@ -213,7 +207,6 @@ class _Rule:
     min_angle_deg: float
     min_area: float
     tolerance: float
-    crossing_tol: float
 
     @property
     def limits(self) -> tuple[float, float]:
