@@ -216,7 +216,7 @@ def main() -> None:
         "--memory-gb", type=float, default=6.0, help="address-space limit per build"
     )
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "scaling.json")
-    parser.add_argument("--work", type=Path, default=Path("/tmp/scarlet-bench-scaling"))
+    parser.add_argument("--work", type=Path, default=Path("bench-scaling-work"))
     parser.add_argument(
         "--merge", nargs="+", type=Path, help="combine the JSON files of earlier runs into --out"
     )
