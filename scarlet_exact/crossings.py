@@ -269,7 +269,7 @@ def _paired_slots(
     return slots[row, 0, k_a], slots[row, 1, k_b]
 
 
-def _plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndarray, ...]:
+def plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndarray, ...]:
     """Unit normals of ``tri``, signed distances of ``other``'s corners to their planes,
     and whether ``other`` fails to pierce the plane: it does only with corners farther
     than ``tol`` on both sides (a corner within ``tol`` touches)."""
@@ -281,7 +281,7 @@ def _plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndar
     return normal, distance, one_side
 
 
-def _interval(tri: np.ndarray, distance: np.ndarray, axis: np.ndarray) -> np.ndarray:
+def line_interval(tri: np.ndarray, distance: np.ndarray, axis: np.ndarray) -> np.ndarray:
     """Interval of the line ``axis`` covered by each triangle where it meets the other
     triangle's plane (its corners on the plane and its edges crossing it)."""
     ends = np.roll(tri, -1, axis=1)
@@ -312,15 +312,15 @@ def crossing(first: np.ndarray, second: np.ndarray, tol: float) -> np.ndarray:
     numpy.ndarray
         (P,) bool mask.
     """
-    normal_1, distance_2, apart_2 = _plane_side(first, second, tol)
-    normal_2, distance_1, apart_1 = _plane_side(second, first, tol)
+    normal_1, distance_2, apart_2 = plane_side(first, second, tol)
+    normal_2, distance_1, apart_1 = plane_side(second, first, tol)
     axis = np.cross(normal_1, normal_2)
     length = np.linalg.norm(axis, axis=1)
     skew = length > PARALLEL
     hit = ~(apart_1 | apart_2) & skew
     axis = axis / np.where(skew, length, 1.0)[:, None]
-    span_1 = _interval(first, distance_1, axis)
-    span_2 = _interval(second, distance_2, axis)
+    span_1 = line_interval(first, distance_1, axis)
+    span_2 = line_interval(second, distance_2, axis)
     overlap = np.minimum(span_1[:, 1], span_2[:, 1]) - np.maximum(span_1[:, 0], span_2[:, 0])
     return hit & (overlap > tol)
 

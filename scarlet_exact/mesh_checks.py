@@ -81,6 +81,23 @@ def cancel_fins(tri: np.ndarray) -> np.ndarray:
     return tri[~drop]
 
 
+def new_faces(
+    old_vertices: np.ndarray, old_faces: np.ndarray, vertices: np.ndarray, faces: np.ndarray
+) -> np.ndarray:
+    """Indices of the faces of a mesh that are not faces of an older one: compared by
+    the float32 positions of their corners (the two may number their vertices apart)."""
+    positions = np.vstack([old_vertices, vertices]).astype(np.float32)
+    _, ids = np.unique(positions.view(np.dtype((np.void, 12))).ravel(), return_inverse=True)
+    ids = ids.reshape(-1)
+    old = np.sort(ids[: len(old_vertices)][old_faces], axis=1)
+    new = np.sort(ids[len(old_vertices) :][faces], axis=1)
+    key = np.dtype((np.void, 3 * old.itemsize))
+    is_old = np.isin(
+        np.ascontiguousarray(new).view(key).ravel(), np.ascontiguousarray(old).view(key).ravel()
+    )
+    return np.flatnonzero(~is_old)
+
+
 def vertex_faces(faces: np.ndarray, n_vertices: int) -> csr_matrix:
     """(V, M) vertex–face incidence of the triangles ``faces`` (M, 3): row v holds the
     faces with a corner at v."""

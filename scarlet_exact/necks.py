@@ -27,9 +27,15 @@ import manifold3d
 import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull, cKDTree
+from scipy.spatial.transform import Rotation
 
 from scarlet_exact.crossings import z_order
 from scarlet_exact.proximity import PlacedSurface, TreeCache, closest_points
+
+#: Rotation vector (radians) turning the neck's icosahedron off the axes (see
+#: :func:`_unit_ball`): every face normal then lies at least 14° from the coordinate
+#: axes and the cube diagonals (the best of a grid of rotation vectors).
+BALL_TURN = (0.2, 0.8, 0.5)
 
 
 def _unit_ball() -> np.ndarray:
@@ -39,13 +45,21 @@ def _unit_ball() -> np.ndarray:
     Twenty faces, not a finer ball: the part of a neck left outside two nearly touching
     particles is a thin band around it, and every ball face the band crosses is cut into
     slivers. On 27Sk21 loose (750 particles) an 80-face ball left 48,402 slivers for the
-    clean-up, the icosahedron 19,658 (and the clean-up takes half the time)."""
+    clean-up, the icosahedron 19,658 (and the clean-up takes half the time).
+
+    Turned off the coordinate axes (:data:`BALL_TURN`): in its standard orientation eight
+    faces of the icosahedron have normals along the cube diagonals, and the pieces the
+    union cuts from such a face stayed exactly coplanar in the float32 file, where
+    MeshLab's self-intersection test (no tolerance) flags faces that only share a corner
+    (9 faces on the full 27Sk21 coating, 5,210 particles)."""
     points = np.asarray(trimesh.creation.icosphere(subdivisions=0).vertices, dtype=float)
+    points = Rotation.from_rotvec(BALL_TURN).apply(points)
     inradius = float(-ConvexHull(points).equations[:, 3].max())
     return points / inradius
 
 
-_BALL = _unit_ball()
+#: Corners of an icosahedron whose hull contains the unit ball.
+UNIT_BALL = _unit_ball()
 #: Triangles a neck adds to the union: its capsule (20 to 40) and the cuts it makes in
 #: the particle faces (measured 89 and 93 in all on 27Sk21 loose, 750 and 5,210).
 NECK_TRIANGLES = 100
@@ -66,7 +80,7 @@ class Neck:
         """The capsule as a closed solid; a single ball about the midpoint when the gap is
         under half the diameter (it still reaches a quarter diameter into both solids,
         and a hull of two nearly coincident balls would be all sliver triangles)."""
-        ball = 0.5 * self.diameter * _BALL
+        ball = 0.5 * self.diameter * UNIT_BALL
         if np.linalg.norm(self.b - self.a) < 0.5 * self.diameter:
             return manifold3d.Manifold.hull_points(ball + 0.5 * (self.a + self.b))
         return manifold3d.Manifold.hull_points(np.vstack([ball + self.a, ball + self.b]))

@@ -26,18 +26,22 @@ feature f (mm):
    particles first (the solid), then the necks (the bond volume is the difference).
 4. **Slivers** (triangles with an angle < 1° or an area < (f/20)², left where necks cut
    particle faces) are collapsed or flipped away by :mod:`scarlet_exact.slivers` (no
-   change moves the surface more than f / 10, every change re-checked for crossings);
-   any left (none on the aggregates measured) are counted and noted (slicers accept
-   them; they do not make the file unprintable).
+   change moves the surface more than f / 10, every change re-checked for crossings).
    Before it, the surface is rounded to float32 as the STL stores it (so the clean-up
    sees what a slicer reads), and enclosed voids smaller than f on every side (trapped
    where particles nearly touch; a slicer would count each as a part) are filled.
+   Where the clean-up is stuck (tangles at sharp folds where several particles and
+   necks meet) or faces touch with no material between (:mod:`scarlet_exact.contacts`),
+   the tangle is filled (:mod:`scarlet_exact.fills`: a convex fill grown by f / 4,
+   below what the print shows) and the clean-up runs again, up to :data:`FILL_ROUNDS`
+   times with twice the margin each. The fills' volume is part of the bond volume. Any
+   sliver or contact still left is counted and noted (slicers accept them).
 5. **Checks** of the file as written, as a slicer and a mesh checker see it
    (:mod:`scarlet_exact.mesh_checks`, float32 coordinates with equal positions merged):
    watertight, no pinch points, one body (faces joined by shared edges, the count
    admesh and PrusaSlicer report), no self-intersection (an independent
-   triangle–triangle test over every face, :mod:`scarlet_exact.crossings`).
-   Necks are coarse balls (80 faces) to keep their cuts few.
+   triangle–triangle test over every face, :mod:`scarlet_exact.crossings`), and no
+   faces touching (:mod:`scarlet_exact.contacts`).
 """
 
 from __future__ import annotations
@@ -57,7 +61,7 @@ from scarlet.errors import ConfigError, ShapeError
 from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.print_target import PrintTarget
 from scarlet.shapes.shape import Shape, feret_diameter
-from scarlet_exact import mesh_checks
+from scarlet_exact import contacts, fills, mesh_checks
 from scarlet_exact.necks import NECK_TRIANGLES, Neck, find_necks
 from scarlet_exact.print_files import can_write_3mf, write_3mf, write_stl
 from scarlet_exact.proximity import PlacedSurface, Surface
@@ -80,6 +84,12 @@ COLLAPSE_FRACTION = 1.0 / 10.0
 #: no tolerance, then flags nothing (with 2e-5 mm the clean-up left 6 faces on 27Sk21
 #: loose, 750 particles, that touched by less and MeshLab flagged).
 CROSSING_FRACTION = 2.5e-9
+#: Rounds of fills of the tangles the clean-up leaves (:mod:`scarlet_exact.fills`), each
+#: with twice the margin of the last.
+FILL_ROUNDS = 3
+#: Margin of the first fills, as a fraction of the minimum feature: a quarter of the
+#: narrowest printed line, so the material a fill adds is below what the print shows.
+FILL_MARGIN_FRACTION = 0.25
 #: Smallest angle of a printable triangle (degrees).
 MIN_ANGLE_DEG = 1.0
 #: Simplification tolerance levels per factor 2 (shared copies per shape).
@@ -121,6 +131,10 @@ class PrintReport:
         Vertices where parts meet with zero thickness (one position, several vertices).
     self_intersections
         Faces crossing another face (independent triangle–triangle test).
+    touching_faces
+        Faces that touch another face beyond the corners and edges they share, with no
+        material between (:mod:`scarlet_exact.contacts`): what a strict mesh checker
+        flags besides crossings.
     slivers
         Triangles with an angle under 1° or an area under (f/20)² at print scale.
     volume
@@ -128,7 +142,7 @@ class PrintReport:
     solid_volume
         Volume of the union of the particles alone (model units³).
     bond_volume
-        Volume the necks add: ``volume - solid_volume``.
+        Volume the necks and the fills of tangles add: ``volume - solid_volume``.
     bond_volume_fraction
         ``bond_volume / solid_volume``.
     genus
@@ -167,6 +181,7 @@ class PrintReport:
     n_bodies: int
     pinch_points: int
     self_intersections: int
+    touching_faces: int
     slivers: int
     volume: float
     solid_volume: float
@@ -419,26 +434,14 @@ def _write_and_check(
     # One solid: the print file is the model file shifted to the origin and scaled,
     # rounded to float32 first, so that the clean-up works on what the STL stores.
     feature = target.min_feature_mm
-    vertices, faces, merged = mesh_checks.stl_surface((model_vertices - low) * scale, model_faces)
+    surface = _print_surface((model_vertices - low) * scale, model_faces, feature)
     del model_vertices, model_faces
-    pinch_suspects = vertices[merged]
-    voids = mesh_checks.small_cavities(vertices, faces, feature)
-    faces = faces[~voids.faces]
-    with progress.task("removing slivers", total=1, unit="step") as bar:
-        vertices, faces = remove_slivers(
-            vertices.astype(np.float64),
-            faces,
-            MIN_ANGLE_DEG,
-            (TOLERANCE_FRACTION * feature) ** 2,
-            COLLAPSE_FRACTION * feature,
-            CROSSING_FRACTION * feature,
-        )
-        bar.advance()
-    vertices = vertices.astype(np.float32)
-    merged = np.flatnonzero(_rows_in(vertices, pinch_suspects))
+    vertices, faces = surface.vertices, surface.faces
+    merged = np.flatnonzero(_rows_in(vertices, surface.pinch_suspects))
+    volume += surface.fill_volume / scale**3
     model_vertices, model_faces = vertices.astype(np.float64) / scale + low, faces
     with progress.task("checking the print file", total=1, unit="step") as bar:
-        checks = _check_surface(vertices, faces, merged, feature)
+        checks = _check_surface(vertices, faces, merged, feature, surface.touching)
         bar.advance()
     reasons = _reasons(checks, bond, volume)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -481,10 +484,17 @@ def _write_and_check(
             "rule": "maximum length below min_feature_mm at print scale (kept, reported)",
         },
         "voids_filled": {
-            "count": voids.count,
-            "volume_mm3": voids.volume,
+            "count": surface.voids,
+            "volume_mm3": surface.void_volume,
             "rule": "enclosed voids (where particles nearly touch) smaller than "
             "min_feature_mm on every side: a printer fills them",
+        },
+        "tangles_filled": {
+            "count": surface.fills,
+            "volume_mm3": surface.fill_volume,
+            "rule": "convex fills (grown by min_feature_mm / 4) of the slivers the clean-up "
+            "could not remove and of faces touching with no material between, where "
+            "particles and necks meet; counted in bond_volume",
         },
     }
     return PrintReport(
@@ -497,6 +507,7 @@ def _write_and_check(
         n_bodies=checks.n_bodies,
         pinch_points=checks.pinches,
         self_intersections=checks.crossing,
+        touching_faces=checks.touching,
         slivers=checks.slivers,
         volume=volume,
         solid_volume=solid_volume,
@@ -512,6 +523,73 @@ def _write_and_check(
         memory_estimate_bytes=estimate,
         print=facts,
         notes=tuple(_notes(checks, feature)),
+    )
+
+
+@dataclass(frozen=True)
+class _Surface:
+    """The print surface after clean-up and fills (step 4 of the module doc).
+
+    ``vertices`` are float32 (millimetres), ``pinch_suspects`` the positions where
+    rounding merged vertices, ``voids``/``void_volume`` the enclosed voids filled,
+    ``fills``/``fill_volume`` the tangles filled (mm³), ``touching`` the faces left that
+    touch another face."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    pinch_suspects: np.ndarray
+    voids: int
+    void_volume: float
+    fills: int
+    fill_volume: float
+    touching: np.ndarray
+
+
+def _print_surface(vertices: np.ndarray, faces: np.ndarray, feature: float) -> _Surface:
+    """Round to float32, fill small voids, remove slivers; then fill the tangles left
+    (:mod:`scarlet_exact.fills`) and clean again, up to :data:`FILL_ROUNDS` times.
+
+    After the first round only the faces that are new (or touched before) are tested
+    for contacts: the pairs of the others were tested already."""
+    suspects, voids, void_volume, n_fills, fill_volume = [], 0, 0.0, 0, 0.0
+    min_area = (TOLERANCE_FRACTION * feature) ** 2
+    tested = None  # the surface last tested for contacts, without its touching faces
+    for attempt in range(FILL_ROUNDS + 1):
+        vertices, faces, merged = mesh_checks.stl_surface(vertices, faces)
+        suspects.append(vertices[merged])
+        cavities = mesh_checks.small_cavities(vertices, faces, feature)
+        faces = faces[~cavities.faces]
+        voids, void_volume = voids + cavities.count, void_volume + cavities.volume
+        with progress.task("removing slivers", total=1, unit="step") as bar:
+            vertices, faces = remove_slivers(
+                vertices.astype(np.float64),
+                faces,
+                MIN_ANGLE_DEG,
+                min_area,
+                COLLAPSE_FRACTION * feature,
+                CROSSING_FRACTION * feature,
+            )
+            bar.advance()
+        vertices = vertices.astype(np.float32)
+        with progress.task("finding touching faces", total=1, unit="step") as bar:
+            subset = None if tested is None else mesh_checks.new_faces(*tested, vertices, faces)
+            touching = contacts.contact_faces(vertices, faces, CROSSING_FRACTION * feature, subset)
+            bar.advance()
+        slivers = mesh_checks.sliver_faces(vertices, faces, MIN_ANGLE_DEG, min_area)
+        stuck = np.union1d(slivers, touching)
+        if len(stuck) == 0 or attempt == FILL_ROUNDS:
+            break
+        margin = FILL_MARGIN_FRACTION * feature * 2.0**attempt
+        with progress.task("filling tangles", total=1, unit="step") as bar:
+            solids = fills.fill_solids(vertices, faces[stuck], feature, margin)
+            united, added = fills.filled(vertices, faces, solids)
+            bar.advance()
+        n_fills, fill_volume = n_fills + len(solids), fill_volume + added
+        tested = vertices, np.delete(faces, touching, axis=0)
+        vertices, faces = _mesh_arrays(united)
+        del united
+    return _Surface(
+        vertices, faces, np.vstack(suspects), voids, void_volume, n_fills, fill_volume, touching
     )
 
 
@@ -534,12 +612,18 @@ class _Checks:
     genus: int
     slivers: int
     crossing: int
+    touching: int
 
 
 def _check_surface(
-    vertices: np.ndarray, faces: np.ndarray, merged: np.ndarray, feature: float
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    merged: np.ndarray,
+    feature: float,
+    touching: np.ndarray,
 ) -> _Checks:
-    """Check the surface as the print STL stores it (float32, equal positions merged)."""
+    """Check the surface as the print STL stores it (float32, equal positions merged);
+    ``touching`` are its faces that touch another (:mod:`scarlet_exact.contacts`)."""
     bad_edges, pinches = mesh_checks.surface_defects(faces, len(vertices), merged)
     label, genus = mesh_checks.bodies(faces)
     slivers = mesh_checks.sliver_faces(
@@ -547,7 +631,7 @@ def _check_surface(
     )
     crossing = mesh_checks.self_intersections(vertices, faces, CROSSING_FRACTION * feature)
     n_bodies = int(label.max()) + 1 if len(label) else 0
-    return _Checks(bad_edges, pinches, n_bodies, genus, len(slivers), len(crossing))
+    return _Checks(bad_edges, pinches, n_bodies, genus, len(slivers), len(crossing), len(touching))
 
 
 def _reasons(checks: _Checks, bond: float, volume: float) -> list[str]:
@@ -575,13 +659,20 @@ def _reasons(checks: _Checks, bond: float, volume: float) -> list[str]:
 
 def _notes(checks: _Checks, feature: float) -> list[str]:
     """Remarks on a print file that do not stop a print."""
-    if not checks.slivers:
-        return []
-    return [
-        f"{checks.slivers} sliver triangles (an angle under {MIN_ANGLE_DEG:g}° or an area "
-        f"under ({TOLERANCE_FRACTION * feature:g} mm)²) that no collapse or flip within the "
-        "surface tolerance could remove; slicers accept them"
-    ]
+    notes = []
+    if checks.slivers:
+        notes.append(
+            f"{checks.slivers} sliver triangles (an angle under {MIN_ANGLE_DEG:g}° or an area "
+            f"under ({TOLERANCE_FRACTION * feature:g} mm)²) that neither the clean-up nor "
+            f"{FILL_ROUNDS} rounds of fills removed; slicers accept them"
+        )
+    if checks.touching:
+        notes.append(
+            f"{checks.touching} faces touch another face with no material between (left "
+            f"after {FILL_ROUNDS} rounds of fills); slicers accept them, strict mesh "
+            "checkers flag them"
+        )
+    return notes
 
 
 def _check_bond(bond: float) -> float:

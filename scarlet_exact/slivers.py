@@ -32,7 +32,7 @@ removed from the surface may end up farther than one tolerance from the final on
 On 27Sk21 loose (750 particles) at 50 mm with f = 0.4 mm, 19,658 slivers become 0 in
 about 14 s; the vertices removed lie within 0.017 mm (99 %) and 0.026 mm (all) of the
 final surface. On the full coating (5,210 particles) 77 of 235,000 remain, at sharp
-folds where several particles and necks meet.
+folds where several particles and necks meet; :mod:`scarlet_exact.fills` fills them.
 """
 
 from __future__ import annotations

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial import ConvexHull
 
 from scarlet.placements import Aggregate
 from scarlet.print_target import PrintTarget
 from scarlet.shapes.shape import load_shape
+from scarlet_exact.necks import UNIT_BALL
 from scarlet_exact.printable import aggregate_necks, export_aggregate
 from scarlet_exact.proximity import Surface, TreeCache, crossing_point
 
@@ -53,6 +56,17 @@ def test_necks_are_those_of_the_previous_patch_search_on_a_real_aggregate() -> N
             )
             # On the simplified surface: within its tolerance (f / 10) of the original.
             assert place.scale * distance[0] <= 0.1 * neck.diameter
+
+
+def test_the_neck_ball_holds_the_unit_ball_and_faces_no_axis_or_diagonal() -> None:
+    hull = ConvexHull(UNIT_BALL)
+    assert len(hull.simplices) == 20
+    assert -hull.equations[:, 3].max() >= 1.0 - 1e-12  # every face at least 1 from the centre
+    # Faces along an axis or a cube diagonal keep their cut pieces exactly coplanar in
+    # float32, where MeshLab's test flags faces that only share a corner.
+    special = np.vstack([np.eye(3), np.array(list(itertools.product([-1, 1], repeat=3)))])
+    special /= np.linalg.norm(special, axis=1, keepdims=True)
+    assert np.abs(hull.equations[:, :3] @ special.T).max() < np.cos(np.radians(14.0))
 
 
 def test_crossing_point_is_the_middle_of_the_crossing_segment() -> None:

@@ -16,6 +16,7 @@ from scarlet.print_target import PrintTarget
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet.shapes.shape import load_shape
 from scarlet_exact.backend import ExactBackend
+from scarlet_exact.contacts import contact_faces
 from scarlet_exact.mesh_checks import (
     self_intersections,
     sliver_faces,
@@ -73,7 +74,7 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     assert report.printable, report.reasons
     assert report.slivers == 0 and report.notes == ()
     assert report.watertight and report.n_bodies == 1 and report.pinch_points == 0
-    assert report.self_intersections == 0
+    assert report.self_intersections == 0 and report.touching_faces == 0
     facts = report.print
     assert facts["neck_diameter_mm"]["min"] >= target.min_feature_mm
     assert report.volume == pytest.approx(report.solid_volume + report.bond_volume, rel=1e-12)
@@ -93,6 +94,7 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     vertices, faces, _ = stl_surface(stl.vertices, stl.faces)
     touching = CROSSING_FRACTION * target.min_feature_mm  # 1e-9 mm at f = 0.4 mm
     assert len(self_intersections(vertices, faces, touching)) == 0
+    assert len(contact_faces(vertices, faces, touching)) == 0
     sliver_area = (target.min_feature_mm / 20) ** 2
     assert len(sliver_faces(vertices, faces, 1.0, sliver_area)) == report.slivers
     try:

@@ -1,0 +1,116 @@
+"""Faces that touch another face (scarlet_exact.contacts): the cases a strict mesh
+checker flags, and those it must not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from scarlet_exact.contacts import contact_faces, pair_contacts
+from scarlet_exact.crossings import crossing
+from scarlet_exact.mesh_checks import new_faces
+
+TOL = 1e-9
+BASE = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def _contact(first, second, first_ids=(0, 1, 2), second_ids=(3, 4, 5)) -> bool:
+    return bool(
+        pair_contacts(
+            np.asarray(first, float)[None],
+            np.asarray(second, float)[None],
+            np.asarray(first_ids)[None],
+            np.asarray(second_ids)[None],
+            TOL,
+        )[0]
+    )
+
+
+def test_an_edge_lying_on_a_face_touches_and_lifting_it_parts_them() -> None:
+    # A wall standing on the base triangle: its lower edge lies in the base's plane.
+    wall = [[0.2, 0.2, 0.0], [0.4, 0.2, 0.0], [0.3, 0.2, 0.5]]
+    assert _contact(BASE, wall)
+    assert not crossing(BASE[None], np.asarray(wall)[None], TOL)[0]  # only touching
+    lifted = np.asarray(wall) + np.array([0.0, 0.0, 1e-6])
+    assert not _contact(BASE, lifted)
+    # A corner on the face touches too; a crossing is a contact.
+    assert _contact(BASE, [[0.2, 0.2, 0.0], [0.4, 0.2, 0.3], [0.3, 0.4, 0.5]])
+    assert _contact(BASE, [[0.2, 0.2, -0.5], [0.4, 0.2, 0.5], [0.3, 0.4, 0.5]])
+
+
+def test_coplanar_faces_touch_only_where_they_overlap() -> None:
+    overlapping = [[0.2, 0.2, 0.0], [1.2, 0.2, 0.0], [0.2, 1.2, 0.0]]
+    apart = [[0.8, 0.8, 0.0], [1.8, 0.8, 0.0], [0.8, 1.8, 0.0]]
+    inside = [[0.1, 0.1, 0.0], [0.3, 0.1, 0.0], [0.1, 0.3, 0.0]]
+    assert _contact(BASE, overlapping)
+    assert _contact(BASE, inside) and _contact(inside, BASE)  # no edges meet: containment
+    assert not _contact(BASE, apart)
+
+
+def test_faces_sharing_a_corner_touch_only_beyond_it() -> None:
+    # In one plane: a fan around the corner (angles apart) does not touch; a face
+    # folded back over its neighbour (angles overlap) does.
+    beside = [[0.0, 0.0, 0.0], [-1.0, 0.5, 0.0], [-1.0, -0.5, 0.0]]
+    folded = [[0.0, 0.0, 0.0], [1.0, 0.5, 0.0], [0.5, 1.0, 0.0]]
+    assert not _contact(BASE, beside, (0, 1, 2), (0, 4, 5))
+    assert _contact(BASE, folded, (0, 1, 2), (0, 4, 5))
+    # In two planes: hinged at the corner (a tent) does not touch; a face whose edge
+    # runs along the other face from the shared corner does.
+    tent = [[0.0, 0.0, 0.0], [-1.0, 0.0, 1.0], [0.0, -1.0, 1.0]]
+    along = [[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.5, 1.0]]
+    assert not _contact(BASE, tent, (0, 1, 2), (0, 4, 5))
+    assert _contact(BASE, along, (0, 1, 2), (0, 4, 5))
+
+
+def test_a_closed_surface_has_no_contacts_until_two_parts_touch() -> None:
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    assert len(contact_faces(ball.vertices, ball.faces, TOL)) == 0
+    # A second ball resting on the first: its lowest vertex on a face of the first.
+    lowest = ball.vertices[np.argmin(ball.vertices[:, 2])]
+    top_face = np.argmax(ball.triangles_center[:, 2])
+    target = ball.triangles_center[top_face]
+    normal = ball.face_normals[top_face]
+    # Rotate the second ball so that its lowest vertex points along the face normal.
+    rotation = trimesh.geometry.align_vectors(lowest / np.linalg.norm(lowest), -normal)[:3, :3]
+    second = ball.vertices @ rotation.T
+    tip = second[np.argmin(second @ normal)]
+    second = second + (target - tip)
+    vertices = np.vstack([ball.vertices, second])
+    faces = np.vstack([ball.faces, ball.faces + len(ball.vertices)])
+    touching = contact_faces(vertices, faces, TOL)
+    assert top_face in touching
+    assert np.all(np.isin(touching, np.arange(len(faces))))
+    assert 1 < len(touching) <= 1 + 6  # the face and the faces around the tip
+    apart = np.vstack([ball.vertices, second + 1e-6 * normal])
+    assert len(contact_faces(apart, faces, TOL)) == 0
+    # Testing only the pairs of some faces: those of the touching ones find them all,
+    # those of faces far from the contact none.
+    assert np.array_equal(contact_faces(vertices, faces, TOL, subset=[top_face]), touching)
+    far = np.argsort(ball.triangles_center[:, 2])[:50]
+    assert len(contact_faces(vertices, faces, TOL, subset=far)) == 0
+
+
+def test_new_faces_are_found_by_position_whatever_the_numbering() -> None:
+    ball = trimesh.creation.icosphere(subdivisions=1)
+    vertices, faces = np.asarray(ball.vertices), np.asarray(ball.faces)
+    order = np.random.default_rng(0).permutation(len(vertices))  # renumbered vertices
+    renumbered = np.empty_like(order)
+    renumbered[order] = np.arange(len(order))
+    moved = vertices[order].copy()
+    faces_after = renumbered[faces][:, [1, 2, 0]]  # corners also rotated
+    edited = np.flatnonzero((faces == 3).any(axis=1))  # the faces around vertex 3 ...
+    moved[renumbered[3]] += 0.01  # ... change when it moves
+    found = new_faces(vertices, faces, moved, faces_after)
+    assert np.array_equal(found, edited)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_contacts_are_the_crossings_of_faces_in_general_position(seed) -> None:
+    rng = np.random.default_rng(seed)
+    first, second = rng.random((200, 3, 3)), rng.random((200, 3, 3))
+    ids_1 = np.arange(600).reshape(200, 3)
+    crosses = crossing(first, second, TOL)
+    assert crosses.any()
+    touch = pair_contacts(first, second, ids_1, ids_1 + 600, TOL)
+    assert np.array_equal(touch, crosses)  # in general position, touching is crossing
