@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from scarlet_exact import flips
+from scarlet_exact import flips, patches, slivers
 from scarlet_exact.mesh_checks import self_intersections, sliver_faces, surface_defects
 from scarlet_exact.slivers import remove_slivers
 
@@ -108,3 +108,44 @@ def test_a_pair_across_a_crease_is_flipped_as_a_hinge(monkeypatch) -> None:
     # Without the hinge rule no flip is allowed (the faces face different ways).
     monkeypatch.setattr(flips, "_hinge", lambda v, corners, normals, tol: np.zeros(1, bool))
     assert len(flips.sliver_flips(vertices, faces, np.array([0]), 0.04, none, 0, limits).face) == 0
+
+
+def _blocked_needle() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A needle (u, a, w) whose short edge uw cannot be collapsed: u and w have a third
+    common neighbour x (the tent of faces w b u, u b x, b w x over them), and only a
+    flip of ux or wx (with c or d beyond them) opens the collapse. The needle's long
+    edges are open (nothing to flip) and only u and w may move. Returns the vertices,
+    the faces (the four faces on ux and wx first) and the movable mask."""
+    names = ["u", "w", "a", "b", "x", "c", "d"]
+    points = {
+        "u": (0.0, 0.0, 0.0),
+        "w": (0.01, 0.0, 0.0),
+        "a": (0.005, -1.0, 0.0),
+        "b": (0.005, 0.3, 0.0),
+        "x": (0.005, 0.15, 0.3),
+        "c": (-0.2, 0.1, 0.3),
+        "d": (0.21, 0.1, 0.3),
+    }
+    vertices = np.array([points[n] for n in names])
+    index = {n: i for i, n in enumerate(names)}
+    faces = np.array(
+        [[index[n] for n in row] for row in ["ubx", "uxc", "bwx", "wdx", "uaw", "wbu"]]
+    )
+    movable = np.isin(np.arange(len(names)), [index["u"], index["w"]])
+    return vertices, faces, movable
+
+
+def test_a_blocked_collapse_is_opened_by_a_flip_unless_that_face_is_frozen() -> None:
+    vertices, faces, movable = _blocked_needle()
+    rule = slivers._Rule(1.0, 1e-9, 1.0)  # the tent is 0.3 high: flips may move it so far
+    patch = patches.local_patch(vertices, faces, np.arange(len(faces)), 1)
+    assert patch.n_frozen == 0  # the whole mesh is the patch: nothing outside it
+    crossings = slivers._Crossings(vertices, 1e-12, patches.Outside(vertices, faces, patch))
+    assert len(rule.slivers(vertices, faces, 0)) == 1
+    # Editable: a flip opens the collapse and the needle goes (a flip and a collapse).
+    cleaned, _ = slivers._clean(vertices, faces, 0, movable, rule, crossings, 0)
+    assert len(rule.slivers(vertices, cleaned, 0)) == 0 and len(cleaned) == 4
+    # The faces on ux and wx frozen: no flip may change them, and the needle stays.
+    kept, stuck = slivers._clean(vertices, faces, 4, movable, rule, crossings, 0)
+    assert np.array_equal(kept[:4], faces[:4])
+    assert stuck and len(rule.slivers(vertices, kept, 0)) == 1
