@@ -21,7 +21,9 @@ tolerance), pairs sharing an edge left out. A pair is in contact when:
   other, or a corner of one lies in the other.
 
 Vectorised over the candidate pairs (numpy); the coplanar tests run on the few pairs
-that need them.
+that need them. This is the reference: :func:`scarlet_exact.mesh_checks.touching_faces`
+runs the compiled kernel of :mod:`scarlet_exact.compiled_crossings`, which performs the
+same operations one pair at a time, when numba is installed.
 """
 
 from __future__ import annotations
@@ -34,9 +36,6 @@ from scarlet_exact import crossings
 
 #: Most subset faces queried at once (bounds the pair lists).
 QUERY_BATCH = 20_000
-#: Angles (radians) by which two corners' angles may miss each other and still count as
-#: touching (float64 noise of the angle computation).
-ANGLE_TOL = 1e-12
 
 
 def pair_contacts(
@@ -75,8 +74,10 @@ def pair_contacts(
     span_1 = crossings.line_interval(first, distance_1, axis)
     span_2 = crossings.line_interval(second, distance_2, axis)
     overlap = np.minimum(span_1[:, 1], span_2[:, 1]) - np.maximum(span_1[:, 0], span_2[:, 0])
-    contact = ~apart & skew & (overlap > np.where(shares, tol, -tol))
-    flat = np.flatnonzero(~apart & ~skew)
+    # A degenerate triangle (NaN normal) touches nothing, as it crosses nothing.
+    valid = np.isfinite(normal_1).all(axis=1) & np.isfinite(normal_2).all(axis=1)
+    contact = valid & ~apart & skew & (overlap > np.where(shares, tol, -tol))
+    flat = np.flatnonzero(valid & ~apart & ~skew)
     if len(flat):
         contact[flat] = _coplanar_contacts(
             first[flat], second[flat], first_ids[flat], second_ids[flat], normal_1[flat], tol
@@ -149,7 +150,7 @@ def _angles_overlap(
     overlap = np.maximum(
         np.minimum(size_a - offset, size_b), np.minimum(offset + size_b - 2.0 * np.pi, size_a)
     )
-    return overlap >= -ANGLE_TOL
+    return overlap >= -crossings.ANGLE_TOL
 
 
 def _side(start: np.ndarray, end: np.ndarray, point: np.ndarray) -> np.ndarray:

@@ -42,6 +42,10 @@ PAIR_BATCH = 400_000
 #: Planes whose unit normals' cross product is shorter than this are parallel: their
 #: triangles touch at most (a crossing needs the other triangle to pierce the plane).
 PARALLEL = 1e-9
+#: Angles (radians) by which the angles two coplanar faces make at a shared corner may
+#: miss each other and still count as touching (:mod:`scarlet_exact.contacts`; float64
+#: noise of the angle computation).
+ANGLE_TOL = 1e-12
 
 
 @dataclass(frozen=True)

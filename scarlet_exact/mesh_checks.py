@@ -13,6 +13,8 @@ the triangle arrays as the STL stores them.
 * :func:`self_intersections`: faces that cross a face they share no edge with, by a float64
   triangle–triangle test with a tolerance over candidate pairs from a tree of
   axis-aligned boxes (:mod:`scarlet_exact.crossings`).
+* :func:`touching_faces`: faces that touch another beyond shared corners and edges
+  (:mod:`scarlet_exact.contacts`), by the same broad phase.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from scarlet_exact import compiled_crossings, crossings
+from scarlet_exact import compiled_crossings, contacts, crossings
 
 #: A subset of fewer than 1 / SMALL_SUBSET of the faces is checked by descending a tree of
 #: the subset alone with every face (compiled path), not by a tree of all faces.
@@ -291,6 +293,38 @@ def self_intersections(
     numpy.ndarray
         Sorted indices of the self-intersecting faces (empty for a clean mesh).
     """
+    return _flagged(vertices, faces, tol, subset, compiled, touch=False)
+
+
+def touching_faces(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    tol: float,
+    subset: np.ndarray | None = None,
+    compiled: bool | None = None,
+) -> np.ndarray:
+    """Indices of the faces that touch another face beyond the corners and edges they
+    share (crossings included; :mod:`scarlet_exact.contacts`), what a strict mesh
+    checker flags.
+
+    The broad phase of :func:`self_intersections` with the boxes grown by ``tol``, and
+    the contact test of :func:`scarlet_exact.contacts.pair_contacts` (compiled when
+    numba is installed). Parameters and result as for :func:`self_intersections`;
+    distances up to ``tol`` count as contact.
+    """
+    return _flagged(vertices, faces, tol, subset, compiled, touch=True)
+
+
+def _flagged(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    tol: float,
+    subset: np.ndarray | None,
+    compiled: bool | None,
+    touch: bool,
+) -> np.ndarray:
+    """The faces crossing (``touch``: touching) another: the compiled descent of the box
+    tree (of the subset alone when it is small), or the numpy reference."""
     tri_index = np.asarray(faces, dtype=np.int64)
     tri = np.asarray(vertices, dtype=np.float64)[tri_index]
     is_query = np.zeros(len(tri), dtype=bool)
@@ -301,9 +335,13 @@ def self_intersections(
         compiled = compiled_crossings.AVAILABLE
     if compiled and not compiled_crossings.AVAILABLE:
         raise RuntimeError("the compiled crossing check needs numba (pip install numba)")
+    if not compiled and touch:
+        return contacts.contact_faces(vertices, faces, tol, subset)
+    low, high = crossings.triangle_boxes(tri)
+    grow = tol if touch else 0.0
     if compiled and is_query.sum() * SMALL_SUBSET < len(tri):
         subset = np.flatnonzero(is_query)
-        tree = crossings.box_tree(*crossings.triangle_boxes(tri[subset]))
+        tree = crossings.box_tree(low[subset] - grow, high[subset] + grow)
         bad = compiled_crossings.subset_flags(
             tri,
             tri_index,
@@ -314,9 +352,10 @@ def self_intersections(
             crossings.LEAF_SIZE,
             is_query,
             tol,
+            touch,
         )
         return np.flatnonzero(bad)
-    tree = crossings.box_tree(*crossings.triangle_boxes(tri))
+    tree = crossings.box_tree(low - grow, high + grow)
     if not compiled:
         return np.flatnonzero(crossings.crossing_faces_numpy(tri, tri_index, tree, is_query, tol))
     active = crossings.active_nodes(tree, is_query)
@@ -331,5 +370,6 @@ def self_intersections(
         is_query,
         active,
         tol,
+        touch,
     )
     return np.flatnonzero(bad)

@@ -61,7 +61,7 @@ from scarlet.errors import ConfigError, ShapeError
 from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.print_target import PrintTarget
 from scarlet.shapes.shape import Shape, feret_diameter
-from scarlet_exact import contacts, fills, mesh_checks
+from scarlet_exact import fills, mesh_checks
 from scarlet_exact.necks import NECK_TRIANGLES, Neck, find_necks
 from scarlet_exact.print_files import can_write_3mf, write_3mf, write_stl
 from scarlet_exact.proximity import PlacedSurface, Surface
@@ -573,7 +573,9 @@ def _print_surface(vertices: np.ndarray, faces: np.ndarray, feature: float) -> _
         vertices = vertices.astype(np.float32)
         with progress.task("finding touching faces", total=1, unit="step") as bar:
             subset = None if tested is None else mesh_checks.new_faces(*tested, vertices, faces)
-            touching = contacts.contact_faces(vertices, faces, CROSSING_FRACTION * feature, subset)
+            touching = mesh_checks.touching_faces(
+                vertices, faces, CROSSING_FRACTION * feature, subset
+            )
             bar.advance()
         slivers = mesh_checks.sliver_faces(vertices, faces, MIN_ANGLE_DEG, min_area)
         stuck = np.union1d(slivers, touching)

@@ -3,13 +3,16 @@ checker flags, and those it must not."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import trimesh
 
-from scarlet_exact.contacts import contact_faces, pair_contacts
+from scarlet_exact import compiled_crossings
+from scarlet_exact.contacts import pair_contacts
 from scarlet_exact.crossings import crossing
-from scarlet_exact.mesh_checks import new_faces
+from scarlet_exact.mesh_checks import new_faces, touching_faces
 
 TOL = 1e-9
 BASE = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -63,7 +66,14 @@ def test_faces_sharing_a_corner_touch_only_beyond_it() -> None:
     assert _contact(BASE, along, (0, 1, 2), (0, 4, 5))
 
 
-def test_a_closed_surface_has_no_contacts_until_two_parts_touch() -> None:
+PATHS = [False] + ([True] if compiled_crossings.AVAILABLE else [])
+
+
+@pytest.mark.parametrize("compiled", PATHS)
+def test_a_closed_surface_has_no_contacts_until_two_parts_touch(compiled) -> None:
+    def contact_faces(vertices, faces, tol, subset=None):
+        return touching_faces(vertices, faces, tol, subset, compiled=compiled)
+
     ball = trimesh.creation.icosphere(subdivisions=2)
     assert len(contact_faces(ball.vertices, ball.faces, TOL)) == 0
     # A second ball resting on the first: its lowest vertex on a face of the first.
@@ -114,3 +124,48 @@ def test_contacts_are_the_crossings_of_faces_in_general_position(seed) -> None:
     assert crosses.any()
     touch = pair_contacts(first, second, ids_1, ids_1 + 600, TOL)
     assert np.array_equal(touch, crosses)  # in general position, touching is crossing
+
+
+def _special_pairs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
+    """Pairs in the configurations the contact test treats apart: random ones, pairs in
+    one plane (overlapping or not), pairs sharing a corner (in a plane or not), corners
+    and edges lying on the other face."""
+    first, second = rng.random((n, 3, 3)), rng.random((n, 3, 3))
+    ids_1, ids_2 = np.arange(3 * n).reshape(n, 3), np.arange(3 * n, 6 * n).reshape(n, 3)
+    kind = np.arange(n) % 5
+    flat = kind == 1  # both in the plane z = 0.5
+    first[flat, :, 2] = second[flat, :, 2] = 0.5
+    shared = kind >= 2  # sharing corner 0
+    second[shared, 0] = first[shared, 0]
+    ids_2[shared, 0] = ids_1[shared, 0]
+    fan = kind == 3  # ... and in one plane
+    first[fan, :, 2] = second[fan, :, 2] = 0.25
+    on_face = kind == 4  # second's corner 1 on first's face (and corner 0 shared)
+    weights = rng.dirichlet(np.ones(3), size=int(on_face.sum()))
+    second[on_face, 1] = np.einsum("pk,pkd->pd", weights, first[on_face])
+    return first, second, ids_1, ids_2
+
+
+@pytest.mark.skipif(not compiled_crossings.AVAILABLE, reason="numba is not installed")
+@pytest.mark.parametrize("seed", range(3))
+def test_the_compiled_contact_test_agrees_with_the_reference(seed) -> None:
+    first, second, ids_1, ids_2 = _special_pairs(np.random.default_rng(seed), 2000)
+    reference = pair_contacts(first, second, ids_1, ids_2, TOL)
+    kernel = compiled_crossings.pairs_touch(first, second, ids_1, ids_2, TOL)
+    assert 0 < reference.sum() < len(reference)
+    assert np.array_equal(kernel, reference)
+
+
+@pytest.mark.skipif(not compiled_crossings.AVAILABLE, reason="numba is not installed")
+def test_both_paths_find_the_same_touching_faces_on_a_real_print_file() -> None:
+    mesh = trimesh.load(Path(__file__).parent / "data" / "print_fragment.stl", file_type="stl")
+    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    reference = touching_faces(vertices, faces, TOL, compiled=False)
+    kernel = touching_faces(vertices, faces, TOL, compiled=True)
+    assert len(reference) > 0  # cut where a clean-up of 27Sk21 (5,210 particles) left some
+    assert np.array_equal(kernel, reference)
+    subset = np.arange(0, len(faces), 7)
+    assert np.array_equal(
+        touching_faces(vertices, faces, TOL, subset, compiled=True),
+        touching_faces(vertices, faces, TOL, subset, compiled=False),
+    )

@@ -16,13 +16,13 @@ from scarlet.print_target import PrintTarget
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet.shapes.shape import load_shape
 from scarlet_exact.backend import ExactBackend
-from scarlet_exact.contacts import contact_faces
 from scarlet_exact.mesh_checks import (
     self_intersections,
     sliver_faces,
     small_cavities,
     stl_surface,
     surface_defects,
+    touching_faces,
 )
 from scarlet_exact.printable import (
     CROSSING_FRACTION,
@@ -94,7 +94,7 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     vertices, faces, _ = stl_surface(stl.vertices, stl.faces)
     touching = CROSSING_FRACTION * target.min_feature_mm  # 1e-9 mm at f = 0.4 mm
     assert len(self_intersections(vertices, faces, touching)) == 0
-    assert len(contact_faces(vertices, faces, touching)) == 0
+    assert len(touching_faces(vertices, faces, touching)) == 0
     sliver_area = (target.min_feature_mm / 20) ** 2
     assert len(sliver_faces(vertices, faces, 1.0, sliver_area)) == report.slivers
     try:

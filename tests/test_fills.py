@@ -9,7 +9,6 @@ import pytest
 import trimesh
 
 from scarlet_exact import fills, mesh_checks, printable
-from scarlet_exact.contacts import contact_faces
 from scarlet_exact.slivers import remove_slivers
 
 
@@ -83,7 +82,7 @@ def test_the_print_surface_fills_what_the_clean_up_leaves(monkeypatch) -> None:
     assert len(mesh_checks.sliver_faces(out_vertices, surface.faces, 1.0, min_area)) == 0
     assert len(surface.touching) == 0
     tol = printable.CROSSING_FRACTION * feature
-    assert len(contact_faces(out_vertices, surface.faces, tol)) == 0
+    assert len(mesh_checks.touching_faces(out_vertices, surface.faces, tol)) == 0
     assert len(mesh_checks.self_intersections(out_vertices, surface.faces, tol)) == 0
     assert mesh_checks.surface_defects(surface.faces, len(out_vertices)) == (0, 0)
     filled_volume = trimesh.Trimesh(out_vertices, surface.faces, process=False).volume
