@@ -434,7 +434,7 @@ def _write_and_check(
     # One solid: the print file is the model file shifted to the origin and scaled,
     # rounded to float32 first, so that the clean-up works on what the STL stores.
     feature = target.min_feature_mm
-    surface = _print_surface((model_vertices - low) * scale, model_faces, feature)
+    surface = _print_surface((model_vertices - low) * scale, model_faces, feature, bond > 0.0)
     del model_vertices, model_faces
     vertices, faces = surface.vertices, surface.faces
     merged = np.flatnonzero(_rows_in(vertices, surface.pinch_suspects))
@@ -545,9 +545,13 @@ class _Surface:
     touching: np.ndarray
 
 
-def _print_surface(vertices: np.ndarray, faces: np.ndarray, feature: float) -> _Surface:
+def _print_surface(
+    vertices: np.ndarray, faces: np.ndarray, feature: float, fill: bool = True
+) -> _Surface:
     """Round to float32, fill small voids, remove slivers; then fill the tangles left
-    (:mod:`scarlet_exact.fills`) and clean again, up to :data:`FILL_ROUNDS` times.
+    (:mod:`scarlet_exact.fills`) and clean again, up to :data:`FILL_ROUNDS` times
+    (none without ``fill``: with ``bond = 0`` parts that touch stay unjoined, and a fill
+    would join them).
 
     After the first round only the faces that are new (or touched before) are tested
     for contacts: the pairs of the others were tested already."""
@@ -579,7 +583,7 @@ def _print_surface(vertices: np.ndarray, faces: np.ndarray, feature: float) -> _
             bar.advance()
         slivers = mesh_checks.sliver_faces(vertices, faces, MIN_ANGLE_DEG, min_area)
         stuck = np.union1d(slivers, touching)
-        if len(stuck) == 0 or attempt == FILL_ROUNDS:
+        if len(stuck) == 0 or attempt == FILL_ROUNDS or not fill:
             break
         margin = FILL_MARGIN_FRACTION * feature * 2.0**attempt
         with progress.task("filling tangles", total=1, unit="step") as bar:

@@ -89,3 +89,24 @@ def test_the_print_surface_fills_what_the_clean_up_leaves(monkeypatch) -> None:
     # The fills add material (the clean-up moves the surface by far less).
     assert filled_volume - union.volume() == pytest.approx(surface.fill_volume, rel=0.05)
     assert surface.fill_volume > 0.0
+
+
+def test_parts_that_touch_are_joined_by_a_fill_unless_bonds_are_off() -> None:
+    # Two balls (millimetres), the second resting with a corner on a face of the first:
+    # faces that touch with no material between.
+    ball = trimesh.creation.icosphere(subdivisions=2, radius=2.0)
+    top = int(np.argmax(ball.triangles_center[:, 2]))
+    tip = ball.vertices[np.argmin(ball.vertices[:, 2])]
+    second = ball.vertices + (ball.triangles_center[top] - tip)
+    vertices = np.vstack([ball.vertices, second])
+    faces = np.vstack([ball.faces, ball.faces + len(ball.vertices)])
+    feature = 0.4
+    tol = printable.CROSSING_FRACTION * feature
+    assert len(mesh_checks.touching_faces(vertices, faces, tol)) > 0
+    loose = printable._print_surface(vertices, faces, feature, fill=False)
+    assert loose.fills == 0 and len(loose.touching) > 0
+    assert mesh_checks.bodies(loose.faces)[0].max() == 1  # two bodies, as bond = 0 asks
+    joined = printable._print_surface(vertices, faces, feature)
+    assert joined.fills >= 1 and len(joined.touching) == 0
+    assert mesh_checks.bodies(joined.faces)[0].max() == 0
+    assert mesh_checks.surface_defects(joined.faces, len(joined.vertices)) == (0, 0)
