@@ -8,12 +8,13 @@ material between (:mod:`scarlet_exact.contacts`). Such detail is far below what 
 makes. Each tangle is filled: the faces left are grouped into clusters (faces within f of
 each other), and each cluster gets a *fill*, the convex hull of its faces grown by
 ``margin`` (a copy of the neck's icosahedron at every corner), united with the solid. The
-tangle is then inside the solid, at least 0.79 ``margin`` below its new surface, and the
-fill's cut through the surface around it is ordinary: the clean-up removes its slivers.
+tangle is then inside the solid, at least ``margin`` below its new surface (the
+icosahedron's hull holds the ball of that radius), and the fill's cut through the surface
+around it is ordinary: the clean-up removes its slivers.
 
-On the full coating of 27Sk21 (5,210 particles at 50 mm, f = 0.4 mm) the clean-up left 77
-slivers and 11 touching faces in 37 clusters; fills with a margin of f / 4 add 0.15 mm³
-to a solid of 7,406 mm³ and leave none.
+On the full coating of 27Sk21 (5,210 particles at 50 mm, f = 0.4 mm), 29 fills with a
+margin of f / 4 add 0.13 mm³ to a print of 7,407 mm³ and leave no sliver and no touching
+face (without fills, the clean-up left 77 slivers there).
 """
 
 from __future__ import annotations
