@@ -1,11 +1,16 @@
-"""Optional compiled kernel of the crossing check (numba, see :mod:`scarlet.jit`).
+"""Optional compiled kernel of the crossing and contact checks (numba, see
+:mod:`scarlet.jit`).
 
 :func:`crossing_flags` descends the box tree of :mod:`scarlet_exact.crossings` against
 itself depth first (a stack of node pairs) and tests each candidate pair as it is
-found, so no list of pairs is ever held. Its triangle–triangle test performs the
-operations of :func:`scarlet_exact.crossings.crossing` one pair at a time
-(:func:`pairs_cross` exposes it for the tests); the numpy function stays the reference
-and is what runs without numba or with ``SCARLET_NO_JIT=1``.
+found, so no list of pairs is ever held (:func:`subset_flags`: the crossing pairs of a
+few faces).
+Its triangle–triangle tests perform the operations of
+:func:`scarlet_exact.crossings.crossing` (faces that cross) and, with ``touch``, of
+:func:`scarlet_exact.contacts.pair_contacts` (faces that touch) one pair at a time
+(:func:`pairs_cross` and :func:`pairs_touch` expose them for the tests); the numpy
+functions stay the reference and are what runs without numba or with
+``SCARLET_NO_JIT=1``.
 """
 
 from __future__ import annotations
@@ -355,25 +360,21 @@ def _subset_flags(
     leaf_size: int,
     is_query: np.ndarray,
     tol: float,
-    touch: bool,
 ) -> np.ndarray:
-    """Mask of the triangles crossing another (``touch``: touching another, their boxes
-    grown by ``tol``), for the pairs with a triangle of a small ``subset``: every
-    triangle descends the tree of the subset's triangles (``subset`` in leaf order) and
-    is tested against those whose boxes meet its own (each pair of two subset triangles
-    once)."""
+    """Mask of the triangles crossing another, for the pairs with a triangle of a small
+    ``subset``: every triangle descends the tree of the subset's triangles (``subset``
+    in leaf order) and is tested against those whose boxes meet its own (each pair of two
+    subset triangles once)."""
     m, k = tri.shape[0], subset.shape[0]
-    grow = tol if touch else 0.0
     bad = np.zeros(m, dtype=np.bool_)
     work = np.empty((2, 3))
-    flat = np.empty((2, 3, 2))
     low, high = np.empty(3), np.empty(3)
     other_low, other_high = np.empty(3), np.empty(3)
     stack = np.empty(64, dtype=np.int64)
     for j in range(m):
         for d in range(3):
-            low[d] = min(tri[j, 0, d], tri[j, 1, d], tri[j, 2, d]) - grow
-            high[d] = max(tri[j, 0, d], tri[j, 1, d], tri[j, 2, d]) + grow
+            low[d] = min(tri[j, 0, d], tri[j, 1, d], tri[j, 2, d])
+            high[d] = max(tri[j, 0, d], tri[j, 1, d], tri[j, 2, d])
         stack[0] = 1
         top = 1
         while top > 0:
@@ -391,13 +392,11 @@ def _subset_flags(
                 if i == j or (is_query[j] and j < i):
                     continue
                 for d in range(3):
-                    other_low[d] = min(tri[i, 0, d], tri[i, 1, d], tri[i, 2, d]) - grow
-                    other_high[d] = max(tri[i, 0, d], tri[i, 1, d], tri[i, 2, d]) + grow
+                    other_low[d] = min(tri[i, 0, d], tri[i, 1, d], tri[i, 2, d])
+                    other_high[d] = max(tri[i, 0, d], tri[i, 1, d], tri[i, 2, d])
                 if not _boxes_meet(low, high, other_low, other_high):
                     continue
-                if _share_edge(faces, i, j) or not _pair_meets(
-                    tri, i, j, faces, tol, touch, work, flat
-                ):
+                if _share_edge(faces, i, j) or not _pair_crosses(tri, i, tri, j, tol, work):
                     continue
                 bad[i] = True
                 bad[j] = True

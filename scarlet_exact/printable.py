@@ -138,7 +138,8 @@ class PrintReport:
     slivers
         Triangles with an angle under 1° or an area under (f/20)² at print scale.
     volume
-        Volume of the solid in model units³ (particles, overlaps counted once, necks).
+        Volume of the solid in model units³ (particles, overlaps counted once, necks,
+        fills).
     solid_volume
         Volume of the union of the particles alone (model units³).
     bond_volume
@@ -492,9 +493,10 @@ def _write_and_check(
         "tangles_filled": {
             "count": surface.fills,
             "volume_mm3": surface.fill_volume,
-            "rule": "convex fills (grown by min_feature_mm / 4) of the slivers the clean-up "
-            "could not remove and of faces touching with no material between, where "
-            "particles and necks meet; counted in bond_volume",
+            "rule": "convex fills (grown by min_feature_mm / 4, twice that in each later "
+            "round) of the slivers the clean-up could not remove and of faces touching "
+            "with no material between, where particles and necks meet; counted in "
+            "bond_volume",
         },
     }
     return PrintReport(

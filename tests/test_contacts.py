@@ -113,6 +113,14 @@ def test_new_faces_are_found_by_position_whatever_the_numbering() -> None:
     moved[renumbered[3]] += 0.01  # ... change when it moves
     found = new_faces(vertices, faces, moved, faces_after)
     assert np.array_equal(found, edited)
+    # A flip among old vertices makes new faces too; against nothing, every face is new.
+    p, q, r = faces_after[10]
+    j = next(k for k, row in enumerate(faces_after) if k != 10 and {p, q} <= set(row))
+    (s,) = set(faces_after[j]) - {p, q}
+    flipped = faces_after.copy()
+    flipped[10], flipped[j] = [p, s, r], [s, q, r]
+    assert set(new_faces(vertices, faces, vertices[order], flipped)) == {10, j}
+    assert np.array_equal(new_faces(vertices[:0], faces[:0], moved, faces_after), np.arange(80))
 
 
 @pytest.mark.parametrize("seed", range(3))
