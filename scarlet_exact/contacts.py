@@ -4,9 +4,9 @@ The crossing check (:mod:`scarlet_exact.crossings`) flags faces that pass throug
 other; faces that only *touch* are within its tolerance and pass. A strict mesh checker
 (MeshLab's self-intersection filter) flags those too, and a slicer may read them as
 surfaces that meet with no material between: a face whose edge lies on another face, a
-corner on another face, coplanar faces that overlap (a flap folded flat where float32
-rounding put the faces of a thin wedge into one plane). This module finds every face
-that meets another one anywhere but at the corners and edges they share.
+corner on another face, coplanar faces that overlap (a face folded back onto another).
+This module finds every face that meets another one anywhere but at the corners and
+edges they share.
 
 Pairs come from the box tree of :mod:`scarlet_exact.crossings` (boxes grown by the
 tolerance), pairs sharing an edge left out. A pair is in contact when:
