@@ -51,7 +51,7 @@ def _unit_ball() -> np.ndarray:
     faces of the icosahedron have normals along the cube diagonals, and the pieces the
     union cuts from such a face stayed exactly coplanar in the float32 file, where
     MeshLab's self-intersection test (no tolerance) flags faces that only share a corner
-    (9 faces on the full 27Sk21 coating, 5,210 particles)."""
+    (7 of the 9 faces it flagged on the full 27Sk21 coating, 5,210 particles)."""
     points = np.asarray(trimesh.creation.icosphere(subdivisions=0).vertices, dtype=float)
     points = Rotation.from_rotvec(BALL_TURN).apply(points)
     inradius = float(-ConvexHull(points).equations[:, 3].max())
