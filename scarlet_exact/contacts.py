@@ -1,12 +1,12 @@
-"""Faces of a closed mesh that touch another face: contacts of zero thickness.
+"""Faces of a closed mesh that touch another face: the test of a pair for contact.
 
 The crossing check (:mod:`scarlet_exact.crossings`) flags faces that pass through each
 other; faces that only *touch* are within its tolerance and pass. A strict mesh checker
 (MeshLab's self-intersection filter) flags those too, and a slicer may read them as
 surfaces that meet with no material between: a face whose edge lies on another face, a
 corner on another face, coplanar faces that overlap (a face folded back onto another).
-This module finds every face that meets another one anywhere but at the corners and
-edges they share.
+This module tells whether two faces meet anywhere but at the corners and edges they
+share.
 
 Pairs come from the box tree of :mod:`scarlet_exact.crossings` (boxes grown by the
 tolerance), pairs sharing an edge left out. A pair is in contact when:
@@ -22,20 +22,17 @@ tolerance), pairs sharing an edge left out. A pair is in contact when:
 
 Vectorised over the candidate pairs (numpy); the coplanar tests run on the few pairs
 that need them. This is the reference: :func:`scarlet_exact.mesh_checks.touching_faces`
-runs the compiled kernel of :mod:`scarlet_exact.compiled_crossings`, which performs the
-same operations one pair at a time, when numba is installed.
+finds the faces, with this test on the candidate pairs of the crossing check's numpy
+broad phase (:func:`scarlet_exact.crossings.flagged_faces_numpy`), or with the compiled
+kernel of :mod:`scarlet_exact.compiled_crossings`, which performs the same operations
+one pair at a time, when numba is installed.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 
 from scarlet_exact import crossings
-
-#: Most subset faces queried at once (bounds the pair lists).
-QUERY_BATCH = 20_000
 
 
 def pair_contacts(
@@ -182,63 +179,3 @@ def _holds(tri: np.ndarray, point: np.ndarray, tol: float) -> np.ndarray:
     side = _side(tri, ends, point[:, None, :])
     orientation = np.sign(_cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))[:, None]
     return (side * orientation >= -tol).all(axis=1)
-
-
-def contact_faces(
-    vertices: np.ndarray, faces: np.ndarray, tol: float, subset: np.ndarray | None = None
-) -> np.ndarray:
-    """Indices of the faces of a mesh that touch another face (module doc).
-
-    Parameters
-    ----------
-    vertices, faces
-        The mesh (float64 is used whatever the input).
-    tol
-        Distances up to this count as contact (the crossing check's tolerance).
-    subset
-        Test only the pairs with a face among these (default: all pairs), e.g. the faces
-        an edit made.
-
-    Returns
-    -------
-    numpy.ndarray
-        Sorted face indices (empty for a mesh whose faces meet only at shared corners
-        and edges).
-    """
-    tri_index = np.asarray(faces, dtype=np.int64)
-    tri = np.asarray(vertices, dtype=np.float64)[tri_index]
-    bad = np.zeros(len(tri), dtype=bool)
-    if len(tri) < 2 or (subset is not None and len(subset) == 0):
-        return np.zeros(0, dtype=np.int64)
-    low, high = crossings.triangle_boxes(tri)
-    low, high = low - tol, high + tol
-    tree = crossings.box_tree(low, high)
-    for first, second in _pairs(tree, low, high, tri_index, subset):
-        hit = pair_contacts(tri[first], tri[second], tri_index[first], tri_index[second], tol)
-        bad[first[hit]] = bad[second[hit]] = True
-    return np.flatnonzero(bad)
-
-
-def _pairs(
-    tree: crossings.BoxTree,
-    low: np.ndarray,
-    high: np.ndarray,
-    faces: np.ndarray,
-    subset: np.ndarray | None,
-) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """Batches of face pairs whose boxes meet and which share no edge: every pair
-    (:func:`scarlet_exact.crossings.candidate_pairs`), or those with a face of
-    ``subset`` (queried against the tree)."""
-    if subset is None:
-        everything = np.ones(len(faces), dtype=bool)
-        for pairs in crossings.candidate_pairs(tree, low, high, faces, everything):
-            yield pairs[:, 0], pairs[:, 1]
-        return
-    subset = np.asarray(subset, dtype=np.int64)
-    for start in range(0, len(subset), QUERY_BATCH):
-        batch = subset[start : start + QUERY_BATCH]
-        query, other = crossings.meeting_pairs(tree, low, high, low[batch], high[batch])
-        first = batch[query]
-        shared = (faces[first][:, :, None] == faces[other][:, None, :]).sum(axis=(1, 2))
-        keep = shared < 2  # a face shares all three corners with itself
-        yield first[keep], other[keep]

@@ -28,7 +28,7 @@ memory bounded by the mesh size plus a fixed batch.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -329,13 +329,23 @@ def crossing(first: np.ndarray, second: np.ndarray, tol: float) -> np.ndarray:
     return hit & (overlap > tol)
 
 
-def crossing_faces_numpy(
-    tri: np.ndarray, faces: np.ndarray, tree: BoxTree, is_query: np.ndarray, tol: float
+def flagged_faces_numpy(
+    tree: BoxTree,
+    low: np.ndarray,
+    high: np.ndarray,
+    faces: np.ndarray,
+    is_query: np.ndarray,
+    meets: Callable[[np.ndarray, np.ndarray], np.ndarray],
 ) -> np.ndarray:
-    """Mask of the triangles crossing another (the numpy path; see the module doc)."""
-    low, high = triangle_boxes(tri)
-    bad = np.zeros(len(tri), dtype=bool)
+    """Mask of the triangles in a candidate pair (:func:`candidate_pairs` of the tree
+    over the boxes ``low``/``high``) for which ``meets`` holds: the numpy path, of the
+    crossing check (``meets`` = :func:`crossing`) and of the contact check
+    (:func:`scarlet_exact.contacts.pair_contacts`).
+
+    ``meets(first, second)`` takes the index arrays of a batch of pairs and returns the
+    mask of those that meet."""
+    bad = np.zeros(len(faces), dtype=bool)
     for pairs in candidate_pairs(tree, low, high, faces, is_query):
-        hit = pairs[crossing(tri[pairs[:, 0]], tri[pairs[:, 1]], tol)]
+        hit = pairs[meets(pairs[:, 0], pairs[:, 1])]
         bad[hit.reshape(-1)] = True
     return bad

@@ -367,8 +367,6 @@ def _flagged(
         compiled = compiled_crossings.AVAILABLE
     if compiled and not compiled_crossings.AVAILABLE:
         raise RuntimeError("the compiled crossing check needs numba (pip install numba)")
-    if not compiled and touch:
-        return contacts.contact_faces(vertices, faces, tol, subset)
     low, high = crossings.triangle_boxes(tri)
     grow = tol if touch else 0.0
     # The touching check runs on whole print surfaces, where the masked descent of the
@@ -389,9 +387,20 @@ def _flagged(
             tol,
         )
         return np.flatnonzero(bad)
-    tree = crossings.box_tree(low - grow, high + grow)
+    low, high = low - grow, high + grow
+    tree = crossings.box_tree(low, high)
     if not compiled:
-        return np.flatnonzero(crossings.crossing_faces_numpy(tri, tri_index, tree, is_query, tol))
+
+        def meets(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+            if touch:
+                return contacts.pair_contacts(
+                    tri[first], tri[second], tri_index[first], tri_index[second], tol
+                )
+            return crossings.crossing(tri[first], tri[second], tol)
+
+        return np.flatnonzero(
+            crossings.flagged_faces_numpy(tree, low, high, tri_index, is_query, meets)
+        )
     active = crossings.active_nodes(tree, is_query)
     bad = compiled_crossings.crossing_flags(
         tri,
