@@ -75,22 +75,8 @@ def fill_solids(
 
 
 def filled(
-    vertices: np.ndarray, faces: np.ndarray, fills: Sequence[manifold3d.Manifold]
+    solid: manifold3d.Manifold, fills: Sequence[manifold3d.Manifold]
 ) -> tuple[manifold3d.Manifold, float]:
-    """The closed surface (``vertices``, ``faces``) united with the ``fills``, and the
-    volume they add.
-
-    Raises
-    ------
-    ValueError
-        If manifold3d cannot read the surface as a closed 2-manifold.
-    """
-    mesh = manifold3d.Mesh(
-        vert_properties=np.ascontiguousarray(vertices, dtype=np.float32),
-        tri_verts=np.ascontiguousarray(faces, dtype=np.uint32),
-    )
-    solid = manifold3d.Manifold(mesh)
-    if solid.status() != manifold3d.Error.NoError:
-        raise ValueError(f"the surface is not a closed 2-manifold ({solid.status().name})")
+    """``solid`` united with the ``fills``, and the volume they add."""
     united = manifold3d.Manifold.batch_boolean([solid, *fills], manifold3d.OpType.Add)
     return united, float(united.volume() - solid.volume())

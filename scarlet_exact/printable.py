@@ -590,7 +590,7 @@ def _print_surface(
         margin = FILL_MARGIN_FRACTION * feature * 2.0**attempt
         with progress.task("filling tangles", total=1, unit="step") as bar:
             solids = fills.fill_solids(vertices, faces[stuck], feature, margin)
-            united, added = fills.filled(vertices, faces, solids)
+            united, added = fills.filled(_solid(vertices, faces, "the print surface"), solids)
             bar.advance()
         n_fills, fill_volume = n_fills + len(solids), fill_volume + added
         tested = vertices, np.delete(faces, touching, axis=0)

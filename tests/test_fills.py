@@ -41,12 +41,13 @@ def test_clusters_chain_faces_within_reach() -> None:
 
 
 def test_a_fill_buries_its_faces_at_least_the_margin_deep() -> None:
-    vertices, faces = _arrays(_ball([0.0, 0.0, 0.0], 1.0))
+    ball = _ball([0.0, 0.0, 0.0], 1.0)
+    vertices, faces = _arrays(ball)
     seeds = np.array([0, 1, 2, 200])  # three neighbours and one face far from them
     margin = 0.05
     solids = fills.fill_solids(vertices, faces[seeds], 0.3, margin)
     assert len(solids) == len(fills.clusters(vertices, faces[seeds], 0.3))
-    united, added = fills.filled(vertices, faces, solids)
+    united, added = fills.filled(ball, solids)
     assert 0.0 < added <= sum(s.volume() for s in solids)
     new_vertices, new_faces = _arrays(united)
     assert mesh_checks.surface_defects(new_faces, len(new_vertices)) == (0, 0)
