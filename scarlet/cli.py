@@ -436,6 +436,10 @@ def _main(argv: Sequence[str] | None) -> int:
     except ScarletError as exc:
         print(f"scarlet: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a file the user named that the system refuses
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"scarlet: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("scarlet: interrupted (progress saved: rerun with --resume)", file=sys.stderr)
         return 130

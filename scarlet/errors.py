@@ -30,3 +30,15 @@ class ScarletDeprecationWarning(FutureWarning):
     A :class:`FutureWarning`, so that Python shows it by default; ``scarlet`` prints it
     as one line, ``scarlet: warning: ...``.
     """
+
+
+class FileWriteError(ScarletError, OSError):
+    """A file could not be written: the disk is full, or its folder is read-only or
+    forbidden. The message names the file and, for a full disk, the space needed.
+
+    Also an :class:`OSError` (with its ``errno``), so code that tolerates failed writes
+    (the preprocessing cache) keeps doing so.
+    """
+
+    def __str__(self) -> str:
+        return str(self.strerror)

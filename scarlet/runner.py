@@ -24,7 +24,6 @@ import logging
 import os
 import uuid
 from collections.abc import Callable, Iterator, Sequence
-from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
 from scarlet.errors import ScarletError
@@ -207,35 +206,6 @@ def run_tasks(
                 result = failed(index, exc)
             finish(index, result)
     return results  # type: ignore[return-value]
-
-
-@contextlib.contextmanager
-def folder_lock(folder: Path, what: str = "sweep") -> Iterator[None]:
-    """Hold an exclusive lock on an output folder, so two runs never share it.
-
-    The lock is an OS file lock (:mod:`filelock`: ``fcntl`` on POSIX, ``msvcrt`` on
-    Windows), released if the process dies.
-
-    Raises
-    ------
-    ScarletError
-        If another process holds the lock.
-    """
-    from filelock import FileLock, Timeout
-
-    folder.mkdir(parents=True, exist_ok=True)
-    lock = FileLock(folder / f".{what}.lock", timeout=0)
-    try:
-        lock.acquire()
-    except Timeout:
-        raise ScarletError(
-            f"{folder}: another {what} is running in this folder; wait for it to finish "
-            "or use another --out folder"
-        ) from None
-    try:
-        yield
-    finally:
-        lock.release()
 
 
 def add_runner_flags(p: argparse.ArgumentParser) -> None:

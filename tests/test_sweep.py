@@ -25,7 +25,7 @@ import pytest
 
 from scarlet import atomic
 from scarlet.errors import ConfigError, ScarletError
-from scarlet.runner import folder_lock
+from scarlet.output.lock import folder_lock
 from scarlet.sweep.driver import configure_sweep_parser, run_sweep, run_sweep_command
 from scarlet.sweep.run_folders import check_folder
 from scarlet.sweep.spec import SweepSpec, load_sweep, run_seed

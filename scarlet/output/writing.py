@@ -25,6 +25,7 @@ from scarlet.config.build_config import BuildConfig
 from scarlet.growth.driver import BuildResult, ProgressCallback, start
 from scarlet.metrics import HISTORY_COLUMNS
 from scarlet.output.folder_state import CHECKPOINT_NAME, METRICS_NAME, prepare_build_folder
+from scarlet.output.lock import folder_lock
 
 _VERSIONED = (
     "scarlet-aggregates",
@@ -153,8 +154,7 @@ def write_outputs(
     timings
         Seconds per phase so far (default: the result's preprocessing and placement).
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = atomic.make_folder(out_dir)
     phases = dict(timings if timings is not None else result.metrics["timings_s"])
     started = time.perf_counter()
     result.aggregate.save(out / "placements.json")
@@ -216,11 +216,26 @@ def build_to_folder(
     ScarletError
         If ``out_dir`` holds a finished build and ``overwrite`` is not given, an
         unfinished one and neither flag is given, or nothing to resume with ``resume``
-        (see :func:`scarlet.output.folder_state.prepare_build_folder`).
+        (see :func:`scarlet.output.folder_state.prepare_build_folder`), or another
+        build is running in it (:func:`scarlet.output.lock.folder_lock`).
+    FileWriteError
+        If a file cannot be written (the disk full, a read-only folder); the files
+        already written stay whole and the build resumes once the cause is fixed.
     """
     out = Path(out_dir)
-    resuming = prepare_build_folder(out, resume=resume, overwrite=overwrite)
-    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out, "build"):
+        resuming = prepare_build_folder(out, resume=resume, overwrite=overwrite)
+        return _build(config, out, resuming, progress, cache_root)
+
+
+def _build(
+    config: BuildConfig,
+    out: Path,
+    resuming: bool,
+    progress: ProgressCallback | None,
+    cache_root: str | Path | bool | None,
+) -> dict[str, Any]:
+    """:func:`build_to_folder` in a checked, locked folder."""
     checkpoint = out / CHECKPOINT_NAME
     grower = start(config, checkpoint, resuming, cache_root)
     total = len(grower.arrivals)

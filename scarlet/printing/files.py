@@ -65,5 +65,4 @@ def write_3mf(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     data = export_3MF(mesh, compression=zipfile.ZIP_DEFLATED)
-    with atomic.atomic_path(path) as tmp:
-        Path(tmp).write_bytes(data)
+    atomic.write_bytes(path, data)

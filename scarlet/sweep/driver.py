@@ -31,11 +31,11 @@ from typing import Any
 
 from scarlet import atomic
 from scarlet.errors import ConfigError, ScarletError
+from scarlet.output.lock import folder_lock
 from scarlet.runner import (
     add_overwrite_flag,
     add_runner_flags,
     check_workers,
-    folder_lock,
     run_tasks,
 )
 from scarlet.sweep.results import RESULTS_NAME, write_plots, write_results
