@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from scarlet.backend.cli_flags import add_backend_flags, backend_flag_values
-from scarlet.errors import ScarletDeprecationWarning, ScarletError
+from scarlet.errors import ScarletDeprecationWarning, ScarletError, ScarletWarning
 
 #: Registered subcommands: name -> (configure parser, run). Other modules add theirs.
 Command = tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
@@ -400,8 +400,8 @@ def _discard_stdout() -> None:
 
 
 def _show_warning(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-    """Print a deprecation of ours as one line; any other warning as Python would."""
-    if issubclass(category, ScarletDeprecationWarning):
+    """Print a warning of ours as one line; any other warning as Python would."""
+    if issubclass(category, ScarletDeprecationWarning | ScarletWarning):
         print(f"scarlet: warning: {message}", file=sys.stderr)
     else:
         _PYTHON_SHOWWARNING(message, category, *args, **kwargs)

@@ -24,6 +24,15 @@ class BackendError(ScarletError):
     """A collision backend is unknown or cannot be used."""
 
 
+class DamagedFileError(ScarletError):
+    """A file scarlet wrote is truncated, damaged or edited (its checksum does not match)."""
+
+
+class ScarletWarning(UserWarning):
+    """Something the user should know while the command goes on (e.g. a damaged run of
+    a sweep being built again); ``scarlet`` prints it as one line."""
+
+
 class ScarletDeprecationWarning(FutureWarning):
     """A config field or option the user gave has moved; it still works, for now.
 

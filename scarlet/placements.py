@@ -16,9 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.errors import ScarletError
-from scarlet.json_files import read_json
+from scarlet.json_files import read_json, write_checked_json
 
 
 def _freeze(value: Any) -> Any:
@@ -199,8 +198,8 @@ class Aggregate:
         return cls(Placement.from_json(core), [Placement.from_json(p) for p in particles])
 
     def save(self, path: str | Path) -> None:
-        """Write ``placements.json`` atomically."""
-        atomic.write_json(path, self.to_json())
+        """Write ``placements.json`` atomically, with its checksum."""
+        write_checked_json(path, self.to_json())
 
     @classmethod
     def load(cls, path: str | Path) -> Aggregate:
@@ -210,4 +209,5 @@ class Aggregate:
             file = file / "placements.json"
         if not file.exists():
             raise ScarletError(f"{file}: no such placements file")
-        return cls.from_json(read_json(file, "placements"))
+        remedy = 'if you edited it on purpose, delete its "checksum" entry'
+        return cls.from_json(read_json(file, "placements", remedy))

@@ -13,6 +13,7 @@ import trimesh
 from scarlet.config.build_config import BuildConfig
 from scarlet.errors import ScarletError
 from scarlet.growth.driver import Grower, grow
+from scarlet.json_files import read_json
 from scarlet.output.writing import build_to_folder
 
 
@@ -185,7 +186,8 @@ def test_output_folder_has_every_file_and_consistent_metrics(tmp_path):
     expected = {"metrics.json", "placements.json", "history.csv", "spheres.csv",
                 "aggregate.stl", "aggregate.png", "porosity.png"}  # fmt: skip
     assert expected <= names
-    assert not any(n.startswith(".") or "tmp" in n for n in names)
+    # No temporary file is left; the one hidden file is the folder's lock.
+    assert not any((n.startswith(".") and n != ".build.lock") or "tmp" in n for n in names)
     saved = json.loads((tmp_path / "metrics.json").read_text())
     for key in ("porosity", "density", "size", "volume_solid", "volume_envelope", "envelope",
                 "n_particles", "backend", "seed", "version", "versions", "config"):  # fmt: skip
@@ -215,7 +217,7 @@ def test_output_stl_false_writes_the_numbers_and_no_export(tmp_path):
     doc["output"] = {"pictures": False, "stl": False}
     metrics = build_to_folder(make(doc), tmp_path)
     names = {p.name for p in tmp_path.iterdir()}
-    assert names == {"metrics.json", "placements.json", "history.csv"}
+    assert names == {"metrics.json", "placements.json", "history.csv", ".build.lock"}
     assert metrics["n_particles"] == 20 and 0 <= metrics["porosity"] <= 1
     assert "n_spheres_total" not in metrics  # the sphere backend's export did not run
 
@@ -261,7 +263,7 @@ def test_resume_from_a_checkpoint_ends_with_the_uninterrupted_aggregate(tmp_path
         grower.place_next()
     (tmp_path / "checkpoint.json").write_text(json.dumps(grower.checkpoint_document()))
     build_to_folder(config, tmp_path, resume=True)
-    resumed = json.loads((tmp_path / "placements.json").read_text())
+    resumed = read_json(tmp_path / "placements.json")  # its checksum checked and removed
     assert resumed == json.loads(json.dumps(full.aggregate.to_json()))
 
 

@@ -12,13 +12,14 @@ for. Failed builds are not kept (they are retried).
 from __future__ import annotations
 
 import dataclasses
-import json
 import shutil
+import warnings
 from pathlib import Path
 
 import scarlet
-from scarlet import atomic
 from scarlet.cache import cache_key
+from scarlet.errors import ScarletError, ScarletWarning
+from scarlet.json_files import read_json, write_checked_json
 from scarlet_validation.run_types import RunRecord, RunSpec
 
 #: Sub-folder of a report folder that holds the finished builds.
@@ -70,14 +71,20 @@ class RecordStore:
         return self.folder / f"{spec_key(spec)}.json"
 
     def load(self, spec: RunSpec) -> RunRecord | None:
-        """The stored record of ``spec``, or ``None`` (not run yet, or unreadable).
+        """The stored record of ``spec``, or ``None`` (not run yet, or damaged).
 
+        A damaged record (truncated, or its checksum does not match) is reported in one
+        line (a :class:`~scarlet.errors.ScarletWarning`) and its build is run again.
         Counts the records found (:attr:`hits`) and the build time they save
         (:attr:`seconds_reused`).
         """
+        path = self.path(spec)
+        if not path.is_file():
+            return None
         try:
-            record = RunRecord(**json.loads(self.path(spec).read_text(encoding="utf-8")))
-        except (OSError, ValueError, TypeError):
+            record = RunRecord(**read_json(path, "a stored validation record"))
+        except (ScarletError, TypeError) as exc:
+            warnings.warn(f"{exc}; running that build again", ScarletWarning, 2)
             return None
         self.hits += 1
         self.seconds_reused += record.total_seconds
@@ -87,9 +94,8 @@ class RecordStore:
         """Keep a finished record (atomically); failed records are not kept."""
         if not record.ok:
             return
-        self.folder.mkdir(parents=True, exist_ok=True)
         # NaN and infinity (not measured, counts differ) round-trip through Python's JSON.
-        atomic.write_text(self.path(spec), json.dumps(dataclasses.asdict(record)) + "\n")
+        write_checked_json(self.path(spec), dataclasses.asdict(record), allow_nan=True)
 
     def clear(self) -> None:
         """Forget every stored record."""

@@ -12,6 +12,11 @@ their uncertainties) and the settings to search (:mod:`scarlet.fit.spec`), the f
    (porosity against size of every tried setting, with the observation's box) and
    ``best.toml`` (the best setting as a build config, ready for ``scarlet build``).
 
+The settings of every round are stored in ``fit.json`` before its builds start, so a
+fit that is interrupted (or whose builds were retried after a lost worker) continues
+with the same settings: it never tries more than ``budget`` builds, and what it found is
+what an uninterrupted fit finds.
+
 For each observed quantity q with value o ± s, a setting whose n builds give mean m and
 standard deviation σ has the misfit term (m − o)² / (s² + σ²/n); the misfit is the sum
 over the observed quantities, and the setting *agrees* when |m − o| ≤ √(s² + σ²/n) for
@@ -24,6 +29,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import json
 import math
 import os
 import sys
@@ -38,6 +44,8 @@ from scarlet import atomic
 from scarlet.config.build_config import BuildConfig, apply_overrides
 from scarlet.errors import ScarletError
 from scarlet.fit.spec import QUANTITIES, FitSpec, Observation, design, load_fit, refine
+from scarlet.json_files import read_json, write_checked_json
+from scarlet.output.lock import folder_lock
 from scarlet.sweep.driver import run_sweep
 from scarlet.sweep.spec import SEED_KEY, SweepSpec
 from scarlet.toml_text import dumps
@@ -45,6 +53,8 @@ from scarlet.toml_text import dumps
 FIT_TABLE = "fit.csv"
 FIT_PICTURE = "fit.png"
 BEST_CONFIG = "best.toml"
+#: The settings of the design and of each refinement round, stored before they run.
+PLAN_FILE = "fit.json"
 #: Refinement rounds after the space-filling design.
 REFINE_ROUNDS = 2
 
@@ -150,8 +160,45 @@ def run_fit(
     """
     spec = fit if isinstance(fit, FitSpec) else load_fit(fit)
     out = Path(out_dir).resolve()
+    with folder_lock(out, "fit"):
+        return _run_fit(spec, out, scheduler, n_workers, progress, cache_root)
+
+
+def _load_plan(out: Path, points: Sequence[Mapping[str, Any]]) -> list[list[dict[str, Any]]]:
+    """The refinement rounds stored in ``fit.json`` (none for a new fit).
+
+    Raises
+    ------
+    ScarletError
+        If the stored fit began with other settings (the fit file was edited).
+    """
+    path = out / PLAN_FILE
+    if not path.is_file():
+        return []
+    plan = read_json(path, "the fit's plan", "use a new --out folder")
+    if plan.get("design") != json.loads(json.dumps(points)):
+        raise ScarletError(
+            f"{path}: this folder holds a fit made with other settings (the fit file was "
+            "edited since); run it with the settings it was started with, or use a new "
+            "--out folder"
+        )
+    return [list(r) for r in plan.get("rounds", [])]
+
+
+def _run_fit(
+    spec: FitSpec,
+    out: Path,
+    scheduler: str | None,
+    n_workers: int | None,
+    progress: bool,
+    cache_root: str | Path | bool | None,
+) -> list[Scored]:
+    """:func:`run_fit` in its locked output folder."""
     options = {"scheduler": scheduler, "n_workers": n_workers, "cache_root": cache_root}
-    points = design(spec)
+    planned = design(spec)
+    rounds = _load_plan(out, planned)
+    write_checked_json(out / PLAN_FILE, {"design": planned, "rounds": rounds})
+    points = list(planned)
     first = run_sweep(_sweep(spec, points[:1], 1), out, plots=False, **options)[0]
     if first["status"] != "ok":
         raise ScarletError(f"the first build of the fit failed: {first['error']}")
@@ -171,7 +218,12 @@ def run_fit(
     for round_index in range(REFINE_ROUNDS):
         left = spec.max_points - len(points)
         share = math.ceil(left / (REFINE_ROUNDS - round_index))
-        new = refine(spec, points, [s.misfit for s in scored], share, round_index)
+        if round_index < len(rounds):  # planned before an interruption: the same again
+            new = rounds[round_index]
+        else:
+            new = refine(spec, points, [s.misfit for s in scored], share, round_index)
+            rounds.append(new)
+            write_checked_json(out / PLAN_FILE, {"design": planned, "rounds": rounds})
         if not new:
             break
         points += new

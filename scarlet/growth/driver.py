@@ -38,7 +38,6 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.backend.interface import Backend, Body, ContactQuery, Contacts, Scene
 from scarlet.backend.registry import get_backend
 from scarlet.config.build_config import BuildConfig
@@ -47,7 +46,7 @@ from scarlet.envelope import EnvelopePoints
 from scarlet.errors import ScarletError
 from scarlet.growth.arrival_plan import Arrival, plan_arrivals
 from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
-from scarlet.json_files import read_json
+from scarlet.json_files import read_json, write_checked_json
 from scarlet.metrics import GrowthMetrics, summary
 from scarlet.placements import Aggregate, Placement, ShapeSpec
 from scarlet.shapes.shape import Shape, load_shape
@@ -55,6 +54,9 @@ from scarlet.shapes.shape import Shape, load_shape
 #: 2 since 0.3.0: uniform orientations come from scipy's ``Rotation.random``, which
 #: consumes the placement stream differently, so a format-1 checkpoint cannot be resumed.
 CHECKPOINT_FORMAT = 2
+
+#: What to do about a damaged checkpoint (its particles cannot be recovered).
+CHECKPOINT_REMEDY = "start over with --overwrite (the particles it held are lost)"
 
 #: Called after each placed particle with (particles placed, total, porosity).
 ProgressCallback = Callable[[int, int, float], None]
@@ -348,15 +350,15 @@ class Grower:
                 now = time.perf_counter()
                 self.timings["placement"] = before + now - started
                 if checkpoint is not None and now - last_save >= every:
-                    atomic.write_json(checkpoint, self.checkpoint_document())
+                    write_checked_json(checkpoint, self.checkpoint_document())
                     last_save = now
         except KeyboardInterrupt:
             if checkpoint is not None:
-                atomic.write_json(checkpoint, self.checkpoint_document())
+                write_checked_json(checkpoint, self.checkpoint_document())
             raise
         self.timings["placement"] = before + time.perf_counter() - started
         if checkpoint is not None:
-            atomic.write_json(checkpoint, self.checkpoint_document())
+            write_checked_json(checkpoint, self.checkpoint_document())
         return self.result()
 
     def result(self) -> BuildResult:
@@ -401,7 +403,7 @@ def start(
     grower = Grower(config, cache_root)
     path = Path(checkpoint) if checkpoint is not None else None
     if resume and path is not None and path.is_file():
-        grower.restore(read_json(path, "the checkpoint"), path)
+        grower.restore(read_json(path, "the checkpoint", CHECKPOINT_REMEDY), path)
     return grower
 
 

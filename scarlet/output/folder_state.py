@@ -10,11 +10,11 @@ them once placement has ended), the random state and the time spent.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from scarlet.errors import ScarletError
+from scarlet.json_files import read_json
 
 CHECKPOINT_NAME = "checkpoint.json"
 METRICS_NAME = "metrics.json"
@@ -32,19 +32,25 @@ BUILD_FILES = (
 
 
 def read_metrics(folder: Path) -> dict[str, Any] | None:
-    """``folder/metrics.json`` as a dict, or ``None`` if there is none or it is unreadable."""
-    try:
-        doc = json.loads((folder / METRICS_NAME).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    """``folder/metrics.json`` as a dict, or ``None`` if there is none.
+
+    Raises
+    ------
+    DamagedFileError
+        If it is truncated or damaged (its checksum does not match).
+    """
+    file = Path(folder) / METRICS_NAME
+    if not file.is_file():
         return None
-    return doc if isinstance(doc, dict) else None
+    return read_json(file, METRICS_NAME, "build the folder again with --overwrite")
 
 
 def is_complete(folder: str | Path) -> bool:
     """True if ``folder`` holds a finished build (``metrics.json`` marked complete).
 
     A ``metrics.json`` without the marker (written by scarlet 0.1) counts as finished
-    when no checkpoint is left beside it.
+    when no checkpoint is left beside it. A damaged one raises
+    :class:`~scarlet.errors.DamagedFileError` (see :func:`read_metrics`).
     """
     base = Path(folder)
     doc = read_metrics(base)

@@ -23,6 +23,7 @@ from scarlet import atomic
 from scarlet import progress as _progress
 from scarlet.config.build_config import BuildConfig
 from scarlet.growth.driver import BuildResult, ProgressCallback, start
+from scarlet.json_files import write_checked_json
 from scarlet.metrics import HISTORY_COLUMNS
 from scarlet.output.folder_state import CHECKPOINT_NAME, METRICS_NAME, prepare_build_folder
 from scarlet.output.lock import folder_lock
@@ -159,7 +160,7 @@ def write_outputs(
     started = time.perf_counter()
     result.aggregate.save(out / "placements.json")
     atomic.write_text(out / "history.csv", history_csv(result.history))
-    atomic.write_json(out / METRICS_NAME, metrics_document(result, complete=False, timings=phases))
+    write_checked_json(out / METRICS_NAME, metrics_document(result, complete=False, timings=phases))
     phases["outputs"] = time.perf_counter() - started
     if result.config.output.pictures:
         started = time.perf_counter()
@@ -171,7 +172,7 @@ def write_outputs(
         exported = export_step(result, out)
         phases["export"] = time.perf_counter() - started
     doc = metrics_document(result, complete=True, exported=exported, timings=phases)
-    atomic.write_json(out / METRICS_NAME, doc)
+    write_checked_json(out / METRICS_NAME, doc)
     return doc
 
 

@@ -25,12 +25,14 @@ import os
 import shutil
 import sys
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from scarlet import atomic
-from scarlet.errors import ConfigError, ScarletError
+from scarlet.errors import ConfigError, ScarletError, ScarletWarning
+from scarlet.json_files import write_checked_json
 from scarlet.output.lock import folder_lock
 from scarlet.runner import (
     add_overwrite_flag,
@@ -38,8 +40,14 @@ from scarlet.runner import (
     check_workers,
     run_tasks,
 )
-from scarlet.sweep.results import RESULTS_NAME, write_plots, write_results
-from scarlet.sweep.run_folders import RUN_RECORD, check_folder, execute_run, is_complete
+from scarlet.sweep.results import RESULTS_NAME, check_results, write_plots, write_results
+from scarlet.sweep.run_folders import (
+    RUN_RECORD,
+    check_folder,
+    discard_damaged,
+    execute_run,
+    is_complete,
+)
 from scarlet.sweep.spec import RunPlan, SweepSpec, load_sweep
 
 RUNS_DIR = "runs"
@@ -176,13 +184,16 @@ def run_sweep(
                 rows[run.name] = _row(_base_row(spec, run), outcome)
                 continue
             folder = out / RUNS_DIR / run.name
+            damage = discard_damaged(folder)
+            if damage:
+                warnings.warn(f"{damage}; building {run.name} again", ScarletWarning, 1)
             record = _record(spec, run)
             planned.append((run, folder, record, check_folder(folder, record)))
         pending: list[tuple[RunPlan, dict[str, Any]]] = []
         found_complete = []
         for run, folder, record, fresh in planned:  # every folder checked: now write
             if fresh:
-                atomic.write_json(folder / RUN_RECORD, record)
+                write_checked_json(folder / RUN_RECORD, record)
             task = {
                 "folder": str(folder),
                 "document": record["document"],
@@ -202,6 +213,10 @@ def run_sweep(
                 f"{len(invalid) * spec.repetitions} invalid, {len(pending)} to run on {where}",
                 file=sys.stderr,
             )
+
+        damage = check_results(out / RESULTS_NAME, spec, rows)
+        if damage:
+            warnings.warn(f"{damage}; rewriting it from the run folders", ScarletWarning, 1)
 
         def save() -> None:
             write_results(out / RESULTS_NAME, spec, [rows[r.name] for r in runs if r.name in rows])

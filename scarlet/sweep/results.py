@@ -74,6 +74,45 @@ def write_results(path: Path, spec: SweepSpec, rows: Sequence[Mapping[str, Any]]
     atomic.write_text(path, buffer.getvalue())
 
 
+def check_results(path: Path, spec: SweepSpec, rows: Mapping[str, Mapping[str, Any]]) -> str | None:
+    """Check an existing results.csv against the rows known from the run folders.
+
+    Parameters
+    ----------
+    path
+        The results.csv of an earlier session (it need not exist).
+    spec
+        The sweep.
+    rows
+        Run name -> row, for the runs whose outcome is known now (found complete, or
+        invalid).
+
+    Returns
+    -------
+    str or None
+        A one-line message if the file is unreadable, truncated, or a line of it
+        disagrees with its run (damaged or edited); ``None`` if it agrees.
+    """
+    try:
+        with path.open(encoding="utf-8", newline="") as handle:
+            reader = csv.DictReader(handle)
+            lines = list(reader)
+            fields = [name for name in reader.fieldnames or () if name]
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        return f"{path}: cannot be read ({exc})"
+    if fields[: len(LEADING)] != list(LEADING):
+        return f"{path}: not a results table (its header is damaged)"
+    for line in lines:
+        row = rows.get(line.get("run") or "")
+        if row is None:
+            continue
+        if any(line.get(name) != _cell(row.get(name)) for name in fields):
+            return f"{path}: the line of run {line['run']} disagrees with its run folder"
+    return None
+
+
 def read_history(folder: Path) -> np.ndarray:
     """The porosity column of a run's ``history.csv`` (one value per collision)."""
     path = folder / "history.csv"

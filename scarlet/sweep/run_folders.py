@@ -23,10 +23,14 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from scarlet import atomic
-from scarlet.errors import ScarletError
-from scarlet.json_files import read_json
-from scarlet.output.folder_state import CHECKPOINT_NAME, METRICS_NAME, is_complete
+from scarlet.errors import DamagedFileError, ScarletError
+from scarlet.json_files import read_json, write_checked_json
+from scarlet.output.folder_state import (
+    CHECKPOINT_NAME,
+    METRICS_NAME,
+    is_complete,
+    prepare_build_folder,
+)
 
 RUN_RECORD = "run.json"
 #: Fields of ``run.json`` that identify a run; a folder whose record differs is another run.
@@ -49,6 +53,30 @@ def numeric_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
 def has_build(folder: Path) -> bool:
     """True if a build has started writing into ``folder`` (checkpoint or outputs)."""
     return any((folder / name).is_file() for name in (METRICS_NAME, CHECKPOINT_NAME))
+
+
+def discard_damaged(folder: Path) -> str | None:
+    """Empty a run folder whose ``run.json``, ``metrics.json`` or checkpoint is damaged.
+
+    Such a run cannot be trusted nor resumed; built again from the start, it gives the
+    same aggregate (its seed is in the sweep), so nothing is lost but time.
+
+    Returns
+    -------
+    str or None
+        The message naming the damaged file, or ``None`` if nothing was damaged (and
+        nothing removed).
+    """
+    try:
+        for name in (RUN_RECORD, CHECKPOINT_NAME):
+            if (folder / name).is_file():
+                read_json(folder / name, name)
+        is_complete(folder)  # reads metrics.json
+    except DamagedFileError as exc:
+        prepare_build_folder(folder, resume=False, overwrite=True)
+        (folder / RUN_RECORD).unlink(missing_ok=True)
+        return str(exc)
+    return None
 
 
 def check_folder(folder: Path, record: Mapping[str, Any]) -> bool:
@@ -124,7 +152,7 @@ def execute_run(task: Mapping[str, Any]) -> dict[str, Any]:
         )
         elapsed = time.perf_counter() - started
         record = read_json(folder / RUN_RECORD)
-        atomic.write_json(folder / RUN_RECORD, {**record, "run_time_s": elapsed})
+        write_checked_json(folder / RUN_RECORD, {**record, "run_time_s": elapsed})
         return _outcome("ok", "", elapsed, metrics, built=True)
     except Exception as exc:  # a failed run is recorded and the sweep goes on
         elapsed = time.perf_counter() - started
