@@ -192,7 +192,7 @@ def run_tasks(
         return results  # type: ignore[return-value]
     from distributed import as_completed
 
-    with dask_client(scheduler, n_workers) as client:
+    with _quiet_client(), dask_client(scheduler, n_workers) as client:
         tag = uuid.uuid4().hex[:8]
         futures = {
             client.submit(function, tasks[i], key=f"scarlet-{label}-{i}-{tag}", pure=False): i
@@ -202,10 +202,41 @@ def run_tasks(
             index = futures[future]
             try:
                 result = future.result()
-            except Exception as exc:  # the task itself was lost (e.g. its worker died)
+            except Exception as exc:  # the task was lost: its worker died, or the scheduler
+                if _scheduler_lost(client, exc):
+                    kept = sum(r is not None for r in results)
+                    raise ScarletError(
+                        f"lost the Dask scheduler {scheduler or '(local cluster)'}: {kept} of "
+                        f"{len(tasks)} {label}s are finished and kept; start the scheduler "
+                        "again and run the same command to continue"
+                    ) from None
                 result = failed(index, exc)
             finish(index, result)
     return results  # type: ignore[return-value]
+
+
+def _scheduler_lost(client: Any, exc: BaseException) -> bool:
+    """Whether a task failed because the client lost its scheduler (not its worker)."""
+    from distributed.comm.core import CommClosedError
+
+    return (
+        client.status != "running"
+        or isinstance(exc, CommClosedError)
+        or "scheduler-connection-lost" in str(exc)
+    )
+
+
+@contextlib.contextmanager
+def _quiet_client() -> Iterator[None]:
+    """Keep the Dask client's own error log (tracebacks of a lost connection) off the
+    user's terminal: :func:`run_tasks` reports that in one line."""
+    logger = logging.getLogger("distributed.client")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
 
 
 def add_runner_flags(p: argparse.ArgumentParser) -> None:

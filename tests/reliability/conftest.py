@@ -1,4 +1,6 @@
-"""Fixtures of the fault tests (see :mod:`reliability_support`)."""
+"""Fixtures of the fault tests (see :mod:`reliability_support`) and the hypothesis
+profiles of the property tests (``SCARLET_HYPOTHESIS_PROFILE``: ``default`` or
+``thorough``)."""
 
 from __future__ import annotations
 
@@ -10,7 +12,17 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 from reliability_support import SmallDisk, mount
+
+#: Property tests: a few examples in the default test set (seconds), many when hunting.
+settings.register_profile(
+    "default", max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile(
+    "thorough", max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile(os.environ.get("SCARLET_HYPOTHESIS_PROFILE", "default"))
 
 
 @pytest.fixture

@@ -1,4 +1,5 @@
-"""Helpers of the fault tests: the small build config and a small real disk.
+"""Helpers of the fault tests: the small build config, a small real disk, Dask
+clusters and a thread that kills a process when a condition holds.
 
 :class:`SmallDisk` is a real tmpfs of a few megabytes (mounting it needs root, as in
 the CI container; elsewhere the tests that need it are skipped): it fills up for real,
@@ -7,9 +8,16 @@ and a "ballast" file in it is the space a user frees.
 
 from __future__ import annotations
 
+import contextlib
+import json
 import os
+import signal
 import subprocess
+import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
+from threading import Thread
 from typing import Any
 
 from scarlet.toml_text import dumps
@@ -65,3 +73,90 @@ class SmallDisk:
     def read_only(self, flag: bool = True) -> None:
         """Remount the disk read-only (or writable again)."""
         assert mount("-o", f"remount,{'ro' if flag else 'rw'}", str(self.path))
+
+
+def local_workers() -> list[Any]:
+    """The worker processes of this process's embedded LocalCluster (psutil handles)."""
+    import psutil
+
+    return [
+        child
+        for child in psutil.Process().children(recursive=True)
+        if any("spawn_main" in part for part in child.cmdline())
+    ]
+
+
+def kill_when(condition: Callable[[], bool], victims: Callable[[], list[Any]]) -> Thread:
+    """Start a thread that SIGKILLs the first of ``victims()`` once ``condition()`` holds
+    (polled every 5 ms, for at most 120 s); its ``killed`` attribute is the pid."""
+
+    def watch() -> None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            if condition():
+                found = victims()
+                if found:
+                    os.kill(found[0].pid, signal.SIGKILL)
+                    thread.killed = found[0].pid  # type: ignore[attr-defined]
+                    return
+            time.sleep(0.005)
+
+    thread = Thread(target=watch, daemon=True)
+    thread.killed = None  # type: ignore[attr-defined]
+    thread.start()
+    return thread
+
+
+def checkpoint_with(out: Path, particles: int) -> bool:
+    """Whether a run of the sweep in ``out`` has a checkpoint of ``particles`` or more."""
+    for path in out.glob("runs/*/checkpoint.json"):
+        with contextlib.suppress(OSError, ValueError, KeyError):
+            if len(json.loads(path.read_text())["placements"]["particles"]) >= particles:
+                return True
+    return False
+
+
+class ExternalCluster:
+    """``dask scheduler`` and ``dask worker`` processes on 127.0.0.1 (each in its own
+    session, so that killing one kills its children too); a context manager."""
+
+    def __init__(self, folder: Path, n_workers: int = 2) -> None:
+        self.folder, self.n_workers = folder, n_workers
+        self.log = (folder / "dask.log").open("a")
+        self.scheduler: subprocess.Popen | None = None
+        self.workers: list[subprocess.Popen] = []
+        self.address = ""
+
+    def _start(self, module: str, *args: str) -> subprocess.Popen:
+        return subprocess.Popen(
+            [sys.executable, "-m", f"distributed.cli.{module}", *args, "--no-dashboard"],
+            stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True,
+        )  # fmt: skip
+
+    def __enter__(self) -> ExternalCluster:
+        from distributed import Client
+
+        file = self.folder / f"scheduler-{time.monotonic_ns()}.json"
+        self.scheduler = self._start("dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+                                     "--scheduler-file", str(file))  # fmt: skip
+        deadline = time.monotonic() + 60
+        while not self.address:
+            assert self.scheduler.poll() is None and time.monotonic() < deadline
+            with contextlib.suppress(OSError, ValueError, KeyError):
+                self.address = json.loads(file.read_text())["address"]
+            time.sleep(0.05)
+        self.workers = [
+            self._start("dask_worker", self.address, "--nthreads", "1", "--host", "127.0.0.1")
+            for _ in range(self.n_workers)
+        ]
+        with Client(self.address, timeout="30s") as client:
+            client.wait_for_workers(self.n_workers, timeout=60)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for proc in [*self.workers, self.scheduler]:
+            if proc is not None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        self.log.close()

@@ -66,6 +66,7 @@ def test_a_second_build_on_the_same_folder_refuses(tmp_path, capsys):
     assert not (out / "checkpoint.json").exists()
 
 
+@pytest.mark.slow
 def test_a_second_sweep_on_the_same_folder_refuses(tmp_path):
     small_build(tmp_path)
     sweep = tmp_path / "sweep.toml"
