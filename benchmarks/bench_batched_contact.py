@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 
 import scarlet_spheres.batched as batched
-from scarlet import atomic
 from scarlet.backend.interface import ContactQuery, Scene
 from scarlet.config.build_config import load_config
+from scarlet.files import atomic
 from scarlet.growth.driver import Grower, SelectionBound
 from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
 from scarlet.placements import Placement, ShapeSpec

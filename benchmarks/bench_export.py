@@ -67,8 +67,8 @@ def _reset_peak() -> None:
 
 def child(folder: Path, out: Path, phases_file: Path) -> None:
     """Run the export of ``folder`` into ``out``, timing each progress phase."""
-    from scarlet import progress
-    from scarlet.evaluate import export_folder
+    from scarlet.output.saved import export_folder
+    from scarlet.runtime import progress
 
     phases: list[dict] = []
     original = progress.task

@@ -13,7 +13,8 @@ import platform
 from pathlib import Path
 from typing import Any
 
-from scarlet import __version__, atomic
+from scarlet import __version__
+from scarlet.files import atomic
 
 
 class Figures(dict[str, Any]):

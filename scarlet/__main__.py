@@ -2,6 +2,6 @@
 
 import sys
 
-from scarlet.cli import main
+from scarlet.cli.main import main
 
 sys.exit(main())

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.errors import ScarletError
-from scarlet.json_files import read_json
+from scarlet.files import atomic
+from scarlet.files.json_read import read_json
 
 
 def _freeze(value: Any) -> Any:

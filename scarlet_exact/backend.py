@@ -13,8 +13,8 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 from scarlet.backend.interface import Backend
-from scarlet.cache import ArrayCache
 from scarlet.config.options import Option, OptionTable
+from scarlet.files.cache import ArrayCache
 from scarlet.shapes.shape import Shape
 from scarlet_exact.body import ExactBody
 from scarlet_exact.decompose import convex_parts

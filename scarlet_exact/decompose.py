@@ -20,9 +20,9 @@ import coacd
 import manifold3d
 import numpy as np
 
-from scarlet import progress
-from scarlet.cache import ArrayCache, cache_key
 from scarlet.errors import ShapeError
+from scarlet.files.cache import ArrayCache, cache_key
+from scarlet.runtime import progress
 from scarlet.shapes.fcl_geometry import oriented_hull
 from scarlet.shapes.shape import Shape
 

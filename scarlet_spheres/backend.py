@@ -16,7 +16,6 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.backend.interface import (
     Backend,
     CandidateBound,
@@ -25,9 +24,10 @@ from scarlet.backend.interface import (
     Contacts,
     Scene,
 )
-from scarlet.cache import ArrayCache
 from scarlet.config.options import Option, OptionTable
 from scarlet.errors import ConfigError
+from scarlet.files import atomic
+from scarlet.files.cache import ArrayCache
 from scarlet.shapes.placed_meshes import write_placed_meshes
 from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.body import SphereBody, moving_spheres, placed_spheres

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from scarlet.jit import AVAILABLE, compiled
+from scarlet.runtime.jit import AVAILABLE, compiled
 
 __all__ = ["AVAILABLE", "first_impacts"]
 

@@ -42,9 +42,9 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-from scarlet import progress
-from scarlet.cache import ArrayCache, cache_key
 from scarlet.errors import ShapeError
+from scarlet.files.cache import ArrayCache, cache_key
+from scarlet.runtime import progress
 
 if TYPE_CHECKING:
     from scarlet.shapes.shape import Shape

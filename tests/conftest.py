@@ -1,9 +1,12 @@
-"""Shared fixtures: a private preprocessing cache and the shapes the tests read.
+"""Shared fixtures and markers of every test folder.
 
-Every file a test reads is in the repository: the shipped example shapes
-(``examples/shapes``: the L-shape and the scanned particle of SCARLET-1.0, BSD-2 licence
-in ``LICENSE-SCARLET.txt``), ``tests/data/Menger2.stl`` (the study's level-2 Menger sponge,
-same licence) and meshes the fixtures generate.
+A private preprocessing cache, the shapes the tests read (every file is in the
+repository, :mod:`tests.support.paths`: the shipped example shapes, the L-shape and the
+scanned particle of SCARLET-1.0, BSD-2 licence in ``LICENSE-SCARLET.txt``;
+``tests/data/Menger2.stl``, the study's level-2 Menger sponge, same licence; and meshes
+the fixtures generate), and the ``numba`` marker: a test of a compiled kernel is marked
+``@pytest.mark.numba`` and skipped where numba is not installed (or ``SCARLET_NO_JIT``
+is set).
 """
 
 from __future__ import annotations
@@ -14,10 +17,14 @@ from pathlib import Path
 import pytest
 import trimesh
 
-ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = ROOT / "examples"
-SHAPES = EXAMPLES / "shapes"
-TEST_DATA = Path(__file__).resolve().parent / "data"
+from scarlet.runtime.jit import AVAILABLE as NUMBA_AVAILABLE
+from tests.support.paths import SHAPES, TEST_DATA
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """Skip a test marked ``numba`` where the compiled kernels are not in use."""
+    if item.get_closest_marker("numba") is not None and not NUMBA_AVAILABLE:
+        pytest.skip("numba is not installed (pip install 'scarlet-aggregates[fast]')")
 
 
 @pytest.fixture(autouse=True, scope="session")

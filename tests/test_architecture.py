@@ -7,7 +7,8 @@ from pathlib import Path
 
 import networkx as nx
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.support.paths import ROOT
+
 #: Installed package name -> its folder in the repository.
 PACKAGES = {
     "scarlet": "scarlet",
@@ -18,23 +19,20 @@ PACKAGES = {
 BACKENDS = ("scarlet_spheres", "scarlet_exact")
 
 
-def _module_name(package: str, path: Path) -> str:
-    parts = (package, *path.relative_to(ROOT / PACKAGES[package]).with_suffix("").parts)
+def _module_name(package: str, path: Path, folder: Path) -> str:
+    parts = (package, *path.relative_to(folder).with_suffix("").parts)
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _type_checking_block(node: ast.AST) -> bool:
-    return isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-
-
 def _imports(tree: ast.AST, modules: set[str], top_level_only: bool) -> set[str]:
-    """Internal modules imported by a module (``import a.b``, ``from a.b import c``)."""
+    """Internal modules imported by a module (``import a.b``, ``from a.b import c``).
+
+    Type-only imports (under ``if TYPE_CHECKING:``) count as module-level imports: a
+    cycle they close is a type in the wrong layer, even though it never runs."""
     found: set[str] = set()
 
     def visit(node: ast.AST, nested: bool) -> None:
         for child in ast.iter_child_nodes(node):
-            if _type_checking_block(child):
-                continue
             inner = nested or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef)
             counted = not (top_level_only and inner)
             if isinstance(child, ast.Import) and counted:
@@ -48,12 +46,15 @@ def _imports(tree: ast.AST, modules: set[str], top_level_only: bool) -> set[str]
     return found
 
 
-def import_graph(top_level_only: bool) -> nx.DiGraph:
-    """Module → imported internal module, over every module of the four packages."""
+def import_graph(
+    top_level_only: bool, root: Path = ROOT, packages: dict[str, str] = PACKAGES
+) -> nx.DiGraph:
+    """Module → imported internal module, over every module of ``packages`` (installed
+    name → folder under ``root``; by default the four packages of the repository)."""
     files = {
-        _module_name(package, path): path
-        for package, folder in PACKAGES.items()
-        for path in (ROOT / folder).rglob("*.py")
+        _module_name(package, path, root / folder): path
+        for package, folder in packages.items()
+        for path in (root / folder).rglob("*.py")
     }
     graph = nx.DiGraph()
     graph.add_nodes_from(files)
@@ -81,6 +82,24 @@ def test_no_import_cycles_among_modules():
     assert not cycles, f"import cycles (counting imports inside functions): {cycles[:5]}"
 
 
+def test_a_cycle_closed_by_a_type_only_import_is_found(tmp_path):
+    package = tmp_path / "layers"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "record.py").write_text("from layers.user import use\n\nclass Record: ...\n")
+    (package / "user.py").write_text(
+        "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n"
+        "    from layers.record import Record\n\ndef use(record: Record) -> None: ...\n"
+    )
+    (package / "lazy.py").write_text("def later():\n    from layers.user import use\n")
+    graph = import_graph(True, tmp_path, {"layers": "layers"})
+    assert [sorted(c) for c in nx.simple_cycles(graph)] == [["layers.record", "layers.user"]]
+    assert ("layers.lazy", "layers.user") not in graph.edges  # inside a function: lazy
+    assert ("layers.lazy", "layers.user") in import_graph(
+        False, tmp_path, {"layers": "layers"}
+    ).edges
+
+
 def test_no_engine_module_imports_a_backend():
     graph = import_graph(top_level_only=False)
     engine = [n for n in graph if n == "scarlet" or n.startswith("scarlet.")]
@@ -99,7 +118,7 @@ def test_every_package_is_installed():
     setup = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
     listed = set(setup["setuptools"]["packages"])
     found = {
-        _module_name(package, init)
+        _module_name(package, init, ROOT / folder)
         for package, folder in PACKAGES.items()
         for init in (ROOT / folder).rglob("__init__.py")
     }

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from scarlet.backend.registry import get_backend
-from scarlet.evaluate import evaluate_aggregate
+from scarlet.output.saved import evaluate_aggregate
 from scarlet.placements import Aggregate, Placement, ShapeSpec
 from scarlet.shapes.shape import Shape, load_shape
 from scarlet_validation.compare import study_specs

@@ -1,7 +1,7 @@
 """Command-line entry points: ``scarlet validate`` and ``scarlet compare``.
 
-The lead registers them in :mod:`scarlet.cli`; ``python -m validation`` runs the suite
-without it.
+They are registered in the command table of :mod:`scarlet.cli.main`; ``python -m
+validation`` runs the suite without it.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from scarlet.errors import ScarletError
-from scarlet.runner import add_overwrite_flag, add_runner_flags, check_workers
+from scarlet.runtime.parallel import add_overwrite_flag, add_runner_flags, check_workers
 
 
 def configure_validate_parser(p: argparse.ArgumentParser) -> None:

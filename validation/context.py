@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from scarlet.examples_files import examples_dir
+from scarlet.files.examples import examples_dir
 from scarlet_validation.record_store import RecordStore
 from scarlet_validation.run_types import RunRecord, RunSpec
 from scarlet_validation.runs import print_progress, run_all

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
+from scarlet.files import atomic
 from scarlet.placements import ShapeSpec
 from scarlet.plotting.charts import plot_xy
 from scarlet.shapes.shape import Shape, load_shape

@@ -17,8 +17,8 @@ import shutil
 from pathlib import Path
 
 import scarlet
-from scarlet import atomic
-from scarlet.cache import cache_key
+from scarlet.files import atomic
+from scarlet.files.cache import cache_key
 from scarlet_validation.run_types import RunRecord, RunSpec
 
 #: Sub-folder of a report folder that holds the finished builds.

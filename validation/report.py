@@ -11,7 +11,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from scarlet import atomic
+from scarlet.files import atomic
 from scarlet.output.writing import versions
 from scarlet_validation.results import CHECKS, CSV_COLUMNS, Row, Section
 

@@ -20,17 +20,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.backend.interface import supports_overlapping
 from scarlet.config.build_config import BuildConfig
-from scarlet.envelope import EnvelopePoints
+from scarlet.files import atomic
 from scarlet.growth.driver import BuildResult, grow
-from scarlet.metrics import evaluate
+from scarlet.metrics.envelope import EnvelopePoints
+from scarlet.metrics.growth_metrics import evaluate
 from scarlet.output.folder_state import METRICS_NAME
 from scarlet.output.writing import history_csv, metrics_document
 from scarlet.placements import Aggregate
 from scarlet.printing.solids import overlap_volume
-from scarlet.runner import run_tasks
+from scarlet.runtime.parallel import run_tasks
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet_validation.run_types import EnvelopeChoice, RunRecord, RunSpec
 
@@ -185,7 +185,7 @@ def run_all(
     store: RecordStore | None = None,
     scheduler: str | None = None,
 ) -> list[RunRecord]:
-    """Run every spec on :func:`scarlet.runner.run_tasks`; keep the order.
+    """Run every spec on :func:`scarlet.runtime.parallel.run_tasks`; keep the order.
 
     ``workers`` local worker processes (1: in this process), or the Dask cluster at
     ``scheduler``. With a ``store``, builds it already holds are reused (not rerun, not

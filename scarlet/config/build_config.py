@@ -547,7 +547,7 @@ def load_config(
         A preset (``--preset``) replacing the file's top-level ``preset`` key.
     """
     if path is None:
-        from scarlet.examples_files import example_file
+        from scarlet.files.examples import example_file
 
         path = example_file("demo.toml")
     doc, base = read_document(path), Path(path).resolve().parent

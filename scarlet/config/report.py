@@ -86,9 +86,9 @@ def configure_config_parser(p: argparse.ArgumentParser) -> None:
 
 def run_config_command(args: argparse.Namespace) -> int:
     """Print the resolved config of ``scarlet config``, one field per line."""
-    from scarlet.cli import _key_values
+    from scarlet.cli.values import key_values
 
-    rows = resolved_sources(args.config, _key_values(args.set, "--set"), args.preset)
+    rows = resolved_sources(args.config, key_values(args.set, "--set"), args.preset)
     width = max(len(key) for key, _, _ in rows)
     for key, value, source in rows:
         print(f"{key:<{width}}  {json.dumps(value, ensure_ascii=False):<30}  {source}")

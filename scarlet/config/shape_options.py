@@ -20,9 +20,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from scarlet import progress
 from scarlet.config.documents import SHAPE_TABLE_KEYS
 from scarlet.errors import ConfigError
+from scarlet.runtime import progress
 
 if TYPE_CHECKING:
     from scarlet.backend.interface import Backend, Body

@@ -34,13 +34,13 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.config.build_config import BuildConfig, apply_overrides
 from scarlet.errors import ScarletError
+from scarlet.files import atomic
+from scarlet.files.toml_write import dumps
 from scarlet.fit.spec import QUANTITIES, FitSpec, Observation, design, load_fit, refine
 from scarlet.sweep.driver import run_sweep
 from scarlet.sweep.spec import SEED_KEY, SweepSpec
-from scarlet.toml_text import dumps
 
 FIT_TABLE = "fit.csv"
 FIT_PICTURE = "fit.png"

@@ -38,17 +38,17 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.backend.interface import Backend, Body, ContactQuery, Contacts, Scene
 from scarlet.backend.registry import get_backend
 from scarlet.config.build_config import BuildConfig
 from scarlet.config.shape_options import envelope_bodies, prepare_bodies
-from scarlet.envelope import EnvelopePoints
 from scarlet.errors import ScarletError
+from scarlet.files import atomic
+from scarlet.files.json_read import read_json
 from scarlet.growth.arrival_plan import Arrival, plan_arrivals
 from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
-from scarlet.json_files import read_json
-from scarlet.metrics import GrowthMetrics, summary
+from scarlet.metrics.envelope import EnvelopePoints
+from scarlet.metrics.growth_metrics import GrowthMetrics, summary
 from scarlet.placements import Aggregate, Placement, ShapeSpec
 from scarlet.shapes.shape import Shape, load_shape
 

@@ -19,12 +19,12 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from scarlet import atomic
-from scarlet import progress as _progress
 from scarlet.config.build_config import BuildConfig
+from scarlet.files import atomic
 from scarlet.growth.driver import BuildResult, ProgressCallback, start
-from scarlet.metrics import HISTORY_COLUMNS
+from scarlet.metrics.growth_metrics import HISTORY_COLUMNS
 from scarlet.output.folder_state import CHECKPOINT_NAME, METRICS_NAME, prepare_build_folder
+from scarlet.runtime import progress as _progress
 
 _VERSIONED = (
     "scarlet-aggregates",

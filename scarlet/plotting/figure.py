@@ -2,7 +2,7 @@
 
 Everything is drawn with matplotlib's object-oriented API on the Agg canvas, so no
 display is needed and the caller's pyplot state (or backend) is never touched. Every
-file is written through :func:`scarlet.atomic.atomic_path`; the format follows the
+file is written through :func:`scarlet.files.atomic.atomic_path`; the format follows the
 file suffix (PNG for ``.png``).
 """
 
@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from scarlet import atomic
 from scarlet.errors import ScarletError
+from scarlet.files import atomic
 
 DPI = 150
 """Resolution of every figure written by scarlet, in dots per inch."""

@@ -19,7 +19,6 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
 
-from scarlet import progress
 from scarlet.errors import ConfigError
 from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.printing.checks import mesh_checks
@@ -41,6 +40,7 @@ from scarlet.printing.solids import solid
 from scarlet.printing.target import PrintTarget
 from scarlet.printing.tolerances import DETAIL_FRACTION
 from scarlet.printing.union import check_memory, unite
+from scarlet.runtime import progress
 from scarlet.shapes.shape import Shape, feret_diameter
 
 #: Peak bytes per input triangle (as :func:`scarlet.printing.union.check_memory` counts

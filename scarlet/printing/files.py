@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scarlet import atomic
+from scarlet.files import atomic
 
 #: The files of a print export: the solid in model units, and in millimetres for the printer.
 MODEL_STL = "aggregate.stl"

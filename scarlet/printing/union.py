@@ -17,8 +17,8 @@ from collections.abc import Sequence
 import manifold3d
 import numpy as np
 
-from scarlet import memory, progress
 from scarlet.printing.checks.crossings import z_order
+from scarlet.runtime import memory, progress
 
 #: Triangles per piece united in one go. The piece size hardly matters for time: CPU
 #: seconds of the union with necks of 27Sk21 loose (750 particles, 50 mm), two runs each,

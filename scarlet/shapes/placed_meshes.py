@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import trimesh
 
-from scarlet import atomic, progress
 from scarlet.errors import ConfigError
+from scarlet.files import atomic
+from scarlet.runtime import progress
 
 if TYPE_CHECKING:
     from scarlet.placements import Aggregate, Placement, ShapeSpec

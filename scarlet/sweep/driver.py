@@ -29,9 +29,9 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from scarlet import atomic
 from scarlet.errors import ConfigError, ScarletError
-from scarlet.runner import (
+from scarlet.files import atomic
+from scarlet.runtime.parallel import (
     add_overwrite_flag,
     add_runner_flags,
     check_workers,
@@ -111,7 +111,7 @@ def run_sweep(
 
     This is the Python entry point of ``scarlet sweep`` (and of any command that runs a
     sweep, such as a fit): it plans the runs, skips the complete ones, resumes the
-    interrupted ones and builds the rest on :func:`scarlet.runner.run_tasks`.
+    interrupted ones and builds the rest on :func:`scarlet.runtime.parallel.run_tasks`.
 
     Parameters
     ----------
@@ -252,7 +252,7 @@ def _execute(
     progress: bool,
     on_result: Callable[[], None],
 ) -> None:
-    """Run the pending runs on :func:`~scarlet.runner.run_tasks`; collect their rows.
+    """Run the pending runs on :func:`~scarlet.runtime.parallel.run_tasks`; collect their rows.
 
     ``on_result`` (which rewrites results.csv) is called as runs finish, at most every
     :data:`SAVE_SECONDS`; the caller writes the table once more at the end.

@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.errors import ScarletError
+from scarlet.files import atomic
 from scarlet.sweep.spec import SweepSpec, format_value
 
 RESULTS_NAME = "results.csv"

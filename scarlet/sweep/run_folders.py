@@ -23,9 +23,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from scarlet import atomic
 from scarlet.errors import ScarletError
-from scarlet.json_files import read_json
+from scarlet.files import atomic
+from scarlet.files.json_read import read_json
 from scarlet.output.folder_state import CHECKPOINT_NAME, METRICS_NAME, is_complete
 
 RUN_RECORD = "run.json"

@@ -1,5 +1,5 @@
 """Optional compiled kernel of the crossing and contact checks (numba, see
-:mod:`scarlet.jit`).
+:mod:`scarlet.runtime.jit`).
 
 :func:`crossing_flags` descends the box tree of :mod:`scarlet.printing.checks.crossings` against
 itself depth first (a stack of node pairs) and tests each candidate pair as it is
@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from scarlet.jit import AVAILABLE, compiled
 from scarlet.printing.checks.crossings import ANGLE_TOL, PARALLEL
+from scarlet.runtime.jit import AVAILABLE, compiled
 
 
 def _plane_distances(tri: np.ndarray, a: int, other: np.ndarray, b: int, out: np.ndarray):

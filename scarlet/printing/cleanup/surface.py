@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scarlet import progress
 from scarlet.printing.checks import mesh_checks
 from scarlet.printing.cleanup import fills
 from scarlet.printing.cleanup.slivers import remove_slivers
@@ -28,6 +27,7 @@ from scarlet.printing.tolerances import (
     MIN_ANGLE_DEG,
     TOLERANCE_FRACTION,
 )
+from scarlet.runtime import progress
 
 
 @dataclass(frozen=True)

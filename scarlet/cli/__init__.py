@@ -1,0 +1,1 @@
+"""The ``scarlet`` command line: :func:`scarlet.cli.main.main` and one module per command."""

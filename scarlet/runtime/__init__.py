@@ -1,0 +1,2 @@
+"""How a run uses the machine: optional compiled kernels, the memory check, progress
+bars and the resumable parallel task runner."""

@@ -1,0 +1,1 @@
+"""Tests of the scarlet packages, one folder per package."""

@@ -1,0 +1,1 @@
+"""Tests of the engine (scarlet/): shapes, config, growth, metrics, output, plots, sweeps, fits."""

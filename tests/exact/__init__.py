@@ -1,0 +1,1 @@
+"""Tests of the exact-geometry backend (scarlet_exact)."""

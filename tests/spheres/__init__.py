@@ -1,0 +1,1 @@
+"""Tests of the sphere-composite backend (scarlet_spheres)."""

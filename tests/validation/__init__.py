@@ -1,0 +1,1 @@
+"""Tests of the validation suite (scarlet_validation)."""

@@ -1,0 +1,33 @@
+"""The ``paper`` validation family: its configurations and where it runs."""
+
+from __future__ import annotations
+
+from scarlet.config.build_config import BuildConfig
+from scarlet_validation import paper, suite
+from scarlet_validation.context import QUICK
+from tests.support.paths import EXAMPLES
+
+
+class _Context:
+    profile = QUICK
+    examples = EXAMPLES
+
+
+def test_paper_family_runs_in_the_full_set_only():
+    assert "paper" in suite.CASES and "paper" in suite.FULL_ONLY
+
+
+def test_paper_configurations_are_the_study_cases():
+    cases = paper._cases(_Context())
+    assert len(cases) == 3 * len(paper.METHODS) + 1
+    for case, method, envelope, doc in cases:
+        config = BuildConfig.from_dict(doc, _Context.examples)
+        assert (config.preset == "scarlet-1.0") == (method == "preset")
+        assert config.envelope == envelope
+        assert config.core.kind == "max_length"  # the study's cores: 270 and 40 µm long
+        if "defect" in case:
+            assert [c.shape.name for c in config.coating] == ["fine_ash"]
+        elif case.startswith("27Sk21"):
+            assert [c.shape.name for c in config.coating] == ["fine_ash", "coarse_ash"]
+    assert paper._verdict(0.75, (0.73, 0.76)) == "(within the study's range)"
+    assert paper._verdict(0.80, (0.71, 0.75)).startswith("(above the study's range by 0.05")
