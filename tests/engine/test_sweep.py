@@ -29,6 +29,7 @@ from scarlet.runtime.parallel import folder_lock
 from scarlet.sweep.driver import configure_sweep_parser, run_sweep, run_sweep_command
 from scarlet.sweep.run_folders import check_folder
 from scarlet.sweep.spec import SweepSpec, load_sweep, run_seed
+from tests.support.dask_cluster import external_cluster
 from tests.support.paths import EXAMPLES
 
 BUILD = """
@@ -311,55 +312,6 @@ def test_local_sweep_writes_every_run_and_the_table(reference):
         assert (out / f"{plot}.png").stat().st_size > 1000
     plan = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
     assert [r["seed"] for r in plan["runs"]] == [row["seed"] for row in rows]
-
-
-@contextlib.contextmanager
-def external_cluster(folder: Path, n_workers: int = 2):
-    """A `dask scheduler` and `dask worker` processes on 127.0.0.1; always stopped."""
-    scheduler_file = folder / "scheduler.json"
-    procs = []
-    log = (folder / "dask.log").open("w")
-    try:
-        procs.append(
-            subprocess.Popen(
-                [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                 "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
-                stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
-            )
-        )  # fmt: skip
-        deadline = time.monotonic() + 60
-        while not scheduler_file.is_file():
-            assert procs[0].poll() is None, (folder / "dask.log").read_text()
-            assert time.monotonic() < deadline, "the dask scheduler did not start"
-            time.sleep(0.1)
-        time.sleep(0.2)  # let the scheduler finish writing its file
-        address = json.loads(scheduler_file.read_text(encoding="utf-8"))["address"]
-        for _ in range(n_workers):
-            procs.append(
-                subprocess.Popen(
-                    [sys.executable, "-m", "distributed.cli.dask_worker", address,
-                     "--nthreads", "1", "--nworkers", "1", "--host", "127.0.0.1",
-                     "--no-dashboard"],
-                    stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
-                )
-            )  # fmt: skip
-        from distributed import Client
-
-        with Client(address, timeout="30s") as client:
-            client.wait_for_workers(n_workers, timeout=60)
-            assert len(client.scheduler_info()["workers"]) == n_workers
-        yield address
-    finally:
-        for proc in reversed(procs):
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGTERM)
-        for proc in reversed(procs):
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
-        log.close()
 
 
 def test_external_cluster_gives_the_local_results(reference, tmp_path):

@@ -36,6 +36,7 @@ from scarlet_validation.report import results_csv
 from scarlet_validation.results import CSV_COLUMNS, Row
 from scarlet_validation.run_types import RunRecord
 from scarlet_validation.runs import placement_difference
+from tests.support.dask_cluster import external_cluster
 
 HEADER = "case,backend,envelope,setting,expected,value,error,tolerance,passed"
 
@@ -363,8 +364,6 @@ def test_quick_validation_suite_passes_every_check(tmp_path):
 
 
 def test_compare_on_a_dask_cluster_gives_the_local_results(tmp_path):
-    from test_sweep import external_cluster
-
     config = tmp_path / "pair.toml"
     config.write_text(
         '[core]\nshape = "sphere"\nsize = 2.0\n\n[[coating]]\nshape = "sphere"\n\n'
