@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from scarlet.errors import ScarletError
-from scarlet.json_files import read_json, write_checked_json
+from scarlet.files.json_read import read_json, write_checked_json
 
 
 def _freeze(value: Any) -> Any:

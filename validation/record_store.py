@@ -17,9 +17,9 @@ import warnings
 from pathlib import Path
 
 import scarlet
-from scarlet.cache import cache_key
 from scarlet.errors import ScarletError, ScarletWarning
-from scarlet.json_files import read_json, write_checked_json
+from scarlet.files.cache import cache_key
+from scarlet.files.json_read import read_json, write_checked_json
 from scarlet_validation.run_types import RunRecord, RunSpec
 
 #: Sub-folder of a report folder that holds the finished builds.

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from scarlet.errors import ScarletError
-from scarlet.json_files import read_json
+from scarlet.files.json_read import read_json
 
 CHECKPOINT_NAME = "checkpoint.json"
 METRICS_NAME = "metrics.json"

@@ -11,8 +11,8 @@ import contextlib
 from collections.abc import Iterator
 from pathlib import Path
 
-from scarlet import atomic
 from scarlet.errors import ScarletError
+from scarlet.files import atomic
 
 
 def lock_path(folder: str | Path, what: str) -> Path:

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from scarlet.errors import DamagedFileError, ScarletError
-from scarlet.json_files import read_json, write_checked_json
+from scarlet.files.json_read import read_json, write_checked_json
 from scarlet.output.folder_state import (
     CHECKPOINT_NAME,
     METRICS_NAME,

@@ -1,4 +1,4 @@
-"""Fixtures of the fault tests (see :mod:`reliability_support`) and the hypothesis
+"""Fixtures of the fault tests (see :mod:`tests.support.faults`) and the hypothesis
 profiles of the property tests (``SCARLET_HYPOTHESIS_PROFILE``: ``default`` or
 ``thorough``)."""
 
@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
-from reliability_support import SmallDisk, mount
+
+from tests.support.faults import SmallDisk, mount
 
 #: Property tests: a few examples in the default test set (seconds), many when hunting.
 settings.register_profile(

@@ -8,17 +8,17 @@ import warnings
 from pathlib import Path
 
 import pytest
-from reliability_support import small_build, small_document
 
-from scarlet.cli import main
+from scarlet.cli.main import main
 from scarlet.config.build_config import BuildConfig
 from scarlet.errors import ScarletWarning
+from scarlet.files.json_read import checksum, read_json, write_checked_json
 from scarlet.growth.driver import start
-from scarlet.json_files import checksum, read_json, write_checked_json
 from scarlet.output.writing import build_to_folder
 from scarlet.sweep.driver import run_sweep
 from scarlet_validation.record_store import RecordStore
 from scarlet_validation.run_types import RunRecord, RunSpec, Setting
+from tests.support.faults import small_build, small_document
 
 
 def truncate(path: Path) -> None:

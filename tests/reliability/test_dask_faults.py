@@ -8,23 +8,23 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from reliability_support import (
-    ExternalCluster,
+
+from scarlet.errors import ScarletError
+from scarlet.files.toml_write import dumps
+from scarlet.fit.search import run_fit
+from scarlet.output.folder_state import is_complete
+from scarlet.sweep.driver import run_sweep
+from scarlet_validation.record_store import RecordStore
+from scarlet_validation.run_types import RunSpec, Setting
+from scarlet_validation.runs import run_all
+from tests.support.dask_cluster import ExternalCluster
+from tests.support.faults import (
     checkpoint_with,
     kill_when,
     local_workers,
     small_build,
     small_document,
 )
-
-from scarlet.errors import ScarletError
-from scarlet.fit.search import run_fit
-from scarlet.output.folder_state import is_complete
-from scarlet.sweep.driver import run_sweep
-from scarlet.toml_text import dumps
-from scarlet_validation.record_store import RecordStore
-from scarlet_validation.run_types import RunSpec, Setting
-from scarlet_validation.runs import run_all
 
 
 def sweep_file(folder: Path, repetitions: int) -> Path:

@@ -9,12 +9,12 @@ import os
 from pathlib import Path
 
 import pytest
-from reliability_support import small_build
 
-from scarlet import atomic
-from scarlet.cli import main
+from scarlet.cli.main import main
 from scarlet.errors import FileWriteError, ScarletError
+from scarlet.files import atomic
 from scarlet.sweep.driver import run_sweep
+from tests.support.faults import small_build
 
 
 def build(config: Path, out: Path, *flags: str) -> int:

@@ -8,14 +8,14 @@ import json
 from pathlib import Path
 
 import pytest
-from reliability_support import small_document
 
 import scarlet.sweep.driver
 from scarlet.errors import ScarletError
+from scarlet.files.toml_write import dumps
 from scarlet.fit.search import PLAN_FILE, run_fit
 from scarlet.fit.spec import design, load_fit
 from scarlet.sweep.run_folders import execute_run
-from scarlet.toml_text import dumps
+from tests.support.faults import small_document
 
 FIT = """base = "base.toml"
 repetitions = 2

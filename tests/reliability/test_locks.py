@@ -15,12 +15,12 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from reliability_support import small_build
 
-from scarlet.cli import main
+from scarlet.cli.main import main
 from scarlet.errors import ScarletError
 from scarlet.output.lock import folder_lock
 from scarlet.sweep.driver import run_sweep
+from tests.support.faults import small_build
 
 
 @contextlib.contextmanager

@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 
 import trimesh
-from reliability_support import small_build
 
-from scarlet.cli import main
+from scarlet.cli.main import main
 from scarlet.placements import Aggregate
 from scarlet.sweep.driver import run_sweep
+from tests.support.faults import small_build
 
 
 def test_spaces_and_non_ascii_in_every_path(tmp_path, capsys):
