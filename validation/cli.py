@@ -1,7 +1,8 @@
 """Command-line entry points: ``scarlet validate`` and ``scarlet compare``.
 
 They are registered in the command table of :mod:`scarlet.cli.main`; ``python -m
-validation`` runs the suite without it.
+validation`` runs the suite without it. Each holds the lock of its report folder
+(``.validation.lock``), so two runs never share one.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import sys
 from pathlib import Path
 
 from scarlet.errors import ScarletError
+from scarlet.output.lock import folder_lock
 from scarlet.runtime.parallel import add_overwrite_flag, add_runner_flags, check_workers
 
 
@@ -46,9 +48,10 @@ def run_validate_command(args: argparse.Namespace) -> int:
     from scarlet_validation.suite import run_suite
 
     check_workers(args.scheduler, args.workers)
-    result = run_suite(
-        args.out, args.quick, args.workers, args.only, args.overwrite, args.scheduler
-    )
+    with folder_lock(args.out, "validation"):
+        result = run_suite(
+            args.out, args.quick, args.workers, args.only, args.overwrite, args.scheduler
+        )
     for section in result.sections:
         state = "ok" if section.n_failed == 0 else f"{section.n_failed} FAILED"
         if section.n_comparisons:
@@ -95,15 +98,16 @@ def run_compare_command(args: argparse.Namespace) -> int:
         raise ScarletError(f"--repetitions {args.repetitions}: give at least 1")
     if args.tolerance is not None and not args.tolerance >= 0:
         raise ScarletError(f"--tolerance {args.tolerance}: must be a non-negative number")
-    sections, report = compare_config(
-        args.config,
-        args.out,
-        args.repetitions,
-        args.tolerance,
-        args.workers or os.cpu_count() or 1,
-        args.overwrite,
-        args.scheduler,
-    )
+    with folder_lock(args.out, "validation"):
+        sections, report = compare_config(
+            args.config,
+            args.out,
+            args.repetitions,
+            args.tolerance,
+            args.workers or os.cpu_count() or 1,
+            args.overwrite,
+            args.scheduler,
+        )
     porosity, checks = sections
     for row in porosity.rows:
         print(

@@ -4,6 +4,7 @@ test does not depend on timing."""
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import json
 import os
@@ -20,6 +21,7 @@ from scarlet.cli.main import main
 from scarlet.errors import ScarletError
 from scarlet.output.lock import folder_lock
 from scarlet.sweep.driver import run_sweep
+from scarlet_validation.cli import configure_compare_parser, run_compare_command
 from tests.support.faults import small_build
 
 
@@ -92,3 +94,14 @@ def test_a_lock_held_elsewhere_refuses_a_build_and_is_freed_after(tmp_path, caps
         assert "another build is running" in capsys.readouterr().err
         assert sorted(p.name for p in out.iterdir()) == [".build.lock"]
     assert main(argv) == 0
+
+
+def test_a_second_validation_on_the_same_report_folder_refuses(tmp_path):
+    config = small_build(tmp_path)
+    out = tmp_path / "report"
+    parser = argparse.ArgumentParser()
+    configure_compare_parser(parser)
+    args = parser.parse_args([str(config), "--out", str(out), "--jobs", "1"])
+    with folder_lock(out, "validation"), pytest.raises(ScarletError, match="another validation"):
+        run_compare_command(args)
+    assert sorted(p.name for p in out.iterdir()) == [".validation.lock"]
