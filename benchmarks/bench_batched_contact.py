@@ -107,9 +107,12 @@ def end_to_end(name: str, overrides: dict[str, Any]) -> dict[str, Any]:
 
 
 def warm_up() -> None:
-    """Pay this process's one-time costs (the compiled kernel's load, the imports of the
-    metrics) outside the clock, so that neither backend's time carries them: a short
-    EJ15 tight build (one ray, two orientations) with each backend."""
+    """Pay this process's one-time costs outside the clock.
+
+    The compiled kernel's load and the imports of the metrics are paid here, so that
+    neither backend's time carries them: a short EJ15 tight build (one ray, two
+    orientations) with each backend.
+    """
     for backend in ("spheres", "exact"):
         end_to_end(
             TIGHT,

@@ -144,8 +144,10 @@ def warm_up(setups: list[str], backends: list[str]) -> None:
 
 
 def flatness(points: list[dict[str, Any]]) -> dict[str, float]:
-    """CPU time per particle at the largest N over that at the smallest N, per series
-    (wall time for points recorded without CPU time)."""
+    """CPU time per particle at the largest N over that at the smallest N, per series.
+
+    Wall time stands in for points recorded without CPU time.
+    """
     out = {}
     for key in sorted({(p["setup"], p["backend"]) for p in points}):
         series = sorted(

@@ -72,9 +72,12 @@ class ExactBackend(Backend):
         return ExactScene()
 
     def describe(self, body: ExactBody) -> dict[str, Any]:
-        """Decomposition facts: method, number of parts, total part hull volume over the
+        """Decomposition facts: method, parts, and how well the parts fit the mesh.
+
+        Decomposition facts: method, number of parts, total part hull volume over the
         mesh volume (the decomposition's error, counting parts' mutual overlaps) and the
-        union of the parts over the mesh volume."""
+        union of the parts over the mesh volume.
+        """
         volume = body.shape.volume
         if body.parts is None:
             return {

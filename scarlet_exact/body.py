@@ -63,8 +63,10 @@ class ExactBody:
 
     @property
     def radius(self) -> float:
-        """Bounding radius about the centre of mass at scale 1 (convex parts may poke out
-        of the mesh slightly, so their vertices count too)."""
+        """Bounding radius about the centre of mass at scale 1.
+
+        Convex parts may poke out of the mesh slightly, so their vertices count too.
+        """
         if self.parts is None:
             return self.shape.radius
         return max(self.shape.radius, self.parts.radius)

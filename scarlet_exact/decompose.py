@@ -117,8 +117,11 @@ def _hulls(pieces: list[np.ndarray], source: str) -> list[tuple[np.ndarray, np.n
 def _violations(
     hulls: list[tuple[np.ndarray, np.ndarray, float]], points: np.ndarray, block: int = 4096
 ) -> np.ndarray:
-    """(K, N): how far each point lies outside each part (its largest signed distance to
-    the part's facet planes; ≤ 0 inside)."""
+    """(K, N): how far each point lies outside each part.
+
+    The distance is the point's largest signed distance to the part's facet planes
+    (≤ 0 inside).
+    """
     out = np.empty((len(hulls), len(points)))
     for k, (v, t, _) in enumerate(hulls):
         normals = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])

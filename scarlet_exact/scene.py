@@ -137,8 +137,11 @@ def _sphere_times(
     direction: np.ndarray,
     margin: float,
 ) -> np.ndarray:
-    """Travel (M, K) before each moving sphere comes within ``margin`` of each placed one
-    (0 if it already is, infinite if it never does)."""
+    """Travel before each moving sphere comes within ``margin`` of each placed one.
+
+    Travel (M, K) before each moving sphere comes within ``margin`` of each placed one
+    (0 if it already is, infinite if it never does).
+    """
     offset = moving[:, None, :] - placed[None, :, :]
     reach = moving_radii[:, None] + placed_radii[None, :] + margin
     excess = np.einsum("mkj,mkj->mk", offset, offset) - reach * reach
@@ -175,8 +178,11 @@ class _Advance:
     def _plane_bound(
         self, mover: _Posed, placed: _Posed, start: np.ndarray, end: np.ndarray
     ) -> float:
-        """Travel before the slab normal to ``end − start`` between the two parts (from
-        their vertices) narrows to the margin."""
+        """Travel before the slab between the two parts narrows to the margin.
+
+        Travel before the slab normal to ``end − start`` between the two parts (from
+        their vertices) narrows to the margin.
+        """
         offset = end - start
         length = math.sqrt(float(offset @ offset))
         if not length > 0.0:
@@ -191,8 +197,11 @@ class _Advance:
         return (separation - self.margin) / approach
 
     def examine(self, mover: _Posed, placed: _Posed) -> tuple[float, float]:
-        """(distance, certified travel bound) of one pair; the bound is 0 when the
-        distance is below the tolerance."""
+        """(distance, certified travel bound) of one pair.
+
+        The bound is 0 when the
+        distance is below the tolerance.
+        """
         result = fcl.DistanceResult()
         gap = float(fcl.distance(mover.obj, placed.obj, _SIGNED, result))
         if gap < self.tolerance:
@@ -304,8 +313,11 @@ class ExactScene(Scene):
     def _candidates(
         self, origin: np.ndarray, direction: np.ndarray, reach: float, limit: float
     ) -> np.ndarray:
-        """Indices of the placed parts of every body whose bounding sphere the moving
-        sphere (radius ``reach``) meets within travel [0, limit]."""
+        """Indices of the placed parts the moving sphere may meet within travel [0, limit].
+
+        Indices of the placed parts of every body whose bounding sphere the moving
+        sphere (radius ``reach``) meets within travel [0, limit].
+        """
         bodies = self._bodies.view()
         centres, radii = bodies[:, :3], bodies[:, 3]
         offset = origin - centres
@@ -316,7 +328,9 @@ class ExactScene(Scene):
         return np.flatnonzero(met[self._spheres.view()[:, 4].astype(np.int64)])
 
     def first_contact(self, query: ContactQuery, min_travel: float = 0.0) -> Contact | None:
-        """Translate the query's body from its start along its direction until it first
+        """Translate the query's body along its direction until it first touches.
+
+        Translate the query's body from its start along its direction until it first
         touches (method in the module docstring). A contact before ``min_travel`` is
         returned without its partners (the caller discards it).
 
@@ -410,9 +424,11 @@ class ExactScene(Scene):
     def overlapping(
         self, body: ExactBody, placement: Placement, tolerance: float
     ) -> tuple[int, ...]:
-        """Scene indices of the bodies that ``body`` at ``placement`` penetrates by more
-        than ``tolerance`` (convex parts: FCL signed distance below −tolerance; meshes:
-        any intersection)."""
+        """Scene indices of the bodies that ``body`` at ``placement`` penetrates.
+
+        Penetrating means by more than ``tolerance``: for convex parts an FCL signed
+        distance below −tolerance, for meshes any intersection.
+        """
         if len(self) == 0:
             return ()
         unit = self._unit

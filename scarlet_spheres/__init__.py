@@ -1,4 +1,6 @@
-"""Sphere-composite collision backend: the method of SCARLET-1.0 (Rossi & Bonadonna,
+"""Sphere-composite collision backend: the method of SCARLET-1.0, with exact contact.
+
+Sphere-composite collision backend: the method of SCARLET-1.0 (Rossi & Bonadonna,
 Geosci. Model Dev. 14, 4379–4400, 2021), with exact analytic contact.
 
 Each shape is filled with non-overlapping spheres (:mod:`scarlet_spheres.packing`) into

@@ -67,7 +67,9 @@ class SphereScene(Scene):
         return self.spheres.add(*placed_spheres(body, placement), body.group_starts)
 
     def first_contact(self, query: ContactQuery, min_travel: float = 0.0) -> Contact | None:
-        """Translate the query's body from its start along its direction until it first
+        """Translate the query's body along its direction until it first touches.
+
+        Translate the query's body from its start along its direction until it first
         touches.
 
         In ``"analytic"`` mode the final gap is in [0, ``tolerance``] (in practice a few
@@ -95,11 +97,13 @@ class SphereScene(Scene):
         return None if result is None else result.contact
 
     def first_contacts(self, query: ContactQuery, bound: CandidateBound | None = None) -> Contacts:
-        """First contacts of a batch of candidates (see
-        :meth:`scarlet.backend.interface.Scene.first_contacts`): in ``"analytic"`` mode all
-        at once (:func:`scarlet_spheres.batched.batched_contacts`), the same contacts as
+        """First contacts of a batch of candidates.
+
+        See :meth:`scarlet.backend.interface.Scene.first_contacts`. In ``"analytic"``
+        mode all at once (:func:`scarlet_spheres.batched.batched_contacts`), the same contacts as
         :meth:`first_contact` gives one by one; in ``"stepping"`` mode, and for a single
-        candidate (loose setups), one by one."""
+        candidate (loose setups), one by one.
+        """
         if self.contact != "analytic" or len(query) == 1:
             return super().first_contacts(query, bound)
         return batched_contacts(self.spheres, query, bound)
@@ -107,8 +111,10 @@ class SphereScene(Scene):
     def overlapping(
         self, body: SphereBody, placement: Placement, tolerance: float
     ) -> tuple[int, ...]:
-        """Scene indices of the bodies that ``body`` at ``placement`` penetrates by more
-        than ``tolerance`` (a sphere inside another counts)."""
+        """Scene indices of the bodies that ``body`` at ``placement`` penetrates.
+
+        Penetrating means by more than ``tolerance``; a sphere inside another counts.
+        """
         centres, radii = placed_spheres(body, placement)
         moving = MovingSpheres(centres, radii, body.group_starts, np.array([1.0, 0.0, 0.0]))
         _, j, _ = self.spheres.close_pairs(moving, 0.0, -tolerance)

@@ -85,8 +85,10 @@ class _Pending:
         self.bound = np.concatenate((self.bound, bound[keep]))
 
     def pop(self, threshold: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Remove and return the items of active candidates with bound ≤ their threshold;
-        the items of finished candidates are dropped."""
+        """Remove and return the items of active candidates with bound ≤ their threshold.
+
+        The items of finished candidates are dropped.
+        """
         live = active[self.candidate]
         take = live & (self.bound <= threshold[self.candidate])
         out = (self.candidate[take], *(a[take] for a in self.items))
@@ -172,7 +174,9 @@ def batched_contacts(
 def compiled_impacts(
     spheres: SphereSet, query: ContactQuery, bound: CandidateBound | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Every candidate's first impact (``inf`` for a miss) by the compiled kernel
+    """Every candidate's first impact by the compiled kernel, and the ones cut early.
+
+    Every candidate's first impact (``inf`` for a miss) by the compiled kernel
     (arguments as for :func:`batched_contacts`, directions unit), and which candidates
     it stopped early as unable to win.
 
@@ -232,8 +236,11 @@ class _Search:
 
     # ------------------------------------------------------------------ rounds
     def run(self, bound: CandidateBound | None) -> None:
-        """Search until every candidate is done; then drop, by the caller's bound, every
-        candidate that cannot win, so that only the others are refined."""
+        """Search until every candidate is done, then drop those that cannot win.
+
+        Search until every candidate is done; then drop, by the caller's bound, every
+        candidate that cannot win, so that only the others are refined.
+        """
         m, tree = self.m, self.tree
         bodies, groups, pairs = _Pending(1), _Pending(1), _Pending(2)
         t = impact_times(

@@ -41,7 +41,9 @@ def _mean_width(hull: ConvexHull) -> float:
 
 @functools.lru_cache(maxsize=8)
 def envelope_directions(count: int) -> np.ndarray:
-    """Unit points for sphere envelopes: a Fibonacci lattice of ``count`` points, scaled
+    """Unit points for sphere envelopes: a Fibonacci lattice scaled slightly outward.
+
+    Unit points for sphere envelopes: a Fibonacci lattice of ``count`` points, scaled
     slightly outward (read-only array).
 
     The hull of points *on* a sphere falls short of the sphere; for two equal touching

@@ -1,4 +1,6 @@
-"""Grouped sphere clusters: compact spatial groups, their bounding spheres, and a cluster
+"""Grouped sphere clusters and a cluster on its way in.
+
+Grouped sphere clusters: compact spatial groups, their bounding spheres, and a cluster
 on its way in.
 
 Each body's spheres are stored in compact spatial groups (:func:`group_spheres`), and

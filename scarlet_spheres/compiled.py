@@ -42,8 +42,11 @@ def _impact(
 
 
 def _place(scaled: np.ndarray, rotation: np.ndarray, shift: np.ndarray, out: np.ndarray) -> None:
-    """:func:`scarlet_spheres.impacts.transform_points` of pre-scaled points, into ``out``,
-    operation for operation."""
+    """Transform pre-scaled points into ``out``.
+
+    :func:`scarlet_spheres.impacts.transform_points` of pre-scaled points, into ``out``,
+    operation for operation.
+    """
     for k in range(scaled.shape[0]):
         for a in range(3):
             out[k, a] = (
@@ -61,8 +64,11 @@ def _put(keys: np.ndarray, items: np.ndarray, at: int, key: float, item: int) ->
 
 
 def _push(keys: np.ndarray, items: np.ndarray, size: int, key: float, item: int) -> int:
-    """Push ``item`` with ``key`` onto the binary min-heap in ``keys``/``items`` (its first
-    ``size`` entries); return the new size."""
+    """Push ``item`` with ``key`` onto a binary min-heap; return the new size.
+
+    Push ``item`` with ``key`` onto the binary min-heap in ``keys``/``items`` (its first
+    ``size`` entries); return the new size.
+    """
     at = size
     while at > 0 and keys[(at - 1) >> 1] > key:  # move the larger parents down
         _put(keys, items, at, keys[(at - 1) >> 1], items[(at - 1) >> 1])
@@ -116,14 +122,17 @@ def _first_impacts(
     first: int,
     last: int,
 ) -> None:  # pragma: no cover - compiled
-    """Candidates ``first`` to ``last − 1``: each one's first impact into ``travel``
+    """The first impact of candidates ``first`` to ``last − 1``.
+
+    Candidates ``first`` to ``last − 1``: each one's first impact into ``travel``
     (``inf`` for a miss), or, once an impact before ``limits[i]`` is found, that impact
     with ``cut[i]`` set (the candidate cannot win; NaN limits cut nothing).
 
     One best-first search per candidate over a heap of lower bounds: fixed bodies (their
     bounding spheres against the moving one's), then their groups, then pairs of a
     moving and a fixed group, whose sphere pairs are solved; it ends when the lowest
-    bound left is above the best impact."""
+    bound left is above the best impact.
+    """
     n_bodies = body_radius.shape[0]
     n_groups = fixed_group_radius.shape[0]
     n_moving = group_radius.shape[0]

@@ -1,4 +1,6 @@
-"""First contact of a sphere cluster with the aggregate: by exact time of impact, or by
+"""First contact of a sphere cluster with the aggregate.
+
+By exact time of impact, or by
 the paper's stepping search.
 
 Analytic first contact (:func:`analytic_contact`)
@@ -100,8 +102,9 @@ def stepping_contact(
     step: float,
     fine_step: float,
 ) -> SteppingResult | None:
-    """First contact by the paper's stepping search (SCARLET-1.0 ``moveObjectInward`` /
-    ``moveObjectOutward``).
+    """First contact by the paper's stepping search.
+
+    The search of SCARLET-1.0's ``moveObjectInward`` and ``moveObjectOutward``.
 
     The search starts :data:`PAPER_START_OFFSET` particle sizes before the travel at
     which the body's bounding sphere first meets a sphere of the aggregate (the paper

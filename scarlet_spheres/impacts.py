@@ -1,4 +1,6 @@
-"""Closed-form geometry of sphere pairs: times of impact, gaps, transforms and the index
+"""Closed-form geometry of sphere pairs, row-wise over arrays.
+
+Closed-form geometry of sphere pairs: times of impact, gaps, transforms and the index
 ranges of pairs, row-wise over arrays.
 
 For a moving sphere (centre c, radius r₁) and a fixed one (p, r₂) the time of impact

@@ -210,7 +210,8 @@ class SphereSet:
     ) -> float:
         """Lower the best impact with the spheres of ``bodies``; collect the pairs solved.
 
-        Returns early once the best impact is below ``stop_below``."""
+        Returns early once the best impact is below ``stop_below``.
+        """
         d = moving.direction
         groups = self._groups_of(bodies)
         # Fixed groups that the whole moving cluster cannot reach before ``best`` hold no

@@ -30,7 +30,8 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
 @pytest.fixture(autouse=True, scope="session")
 def _private_cache(tmp_path_factory: pytest.TempPathFactory) -> None:
     """Keep the tests' sphere packings and convex parts out of the user's cache
-    (CI sets SCARLET_CACHE_DIR itself; keep that one if given)."""
+    (CI sets SCARLET_CACHE_DIR itself; keep that one if given).
+    """
     if "SCARLET_CACHE_DIR" not in os.environ:
         os.environ["SCARLET_CACHE_DIR"] = str(tmp_path_factory.mktemp("scarlet-cache"))
     os.environ.setdefault("MPLBACKEND", "Agg")
@@ -57,7 +58,8 @@ def menger2_stl() -> Path:
 @pytest.fixture(scope="session")
 def open_stl(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A binary STL that stays open after merging: a sphere of diameter 2 with a cap of
-    faces removed, so that its hole is far too large to fill without ``repair``)."""
+    faces removed, so that its hole is far too large to fill without ``repair``).
+    """
     mesh = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
     keep = mesh.triangles_center[:, 2] < 0.8
     mesh.update_faces(keep)

@@ -28,7 +28,8 @@ def _imports(tree: ast.AST, modules: set[str], top_level_only: bool) -> set[str]
     """Internal modules imported by a module (``import a.b``, ``from a.b import c``).
 
     Type-only imports (under ``if TYPE_CHECKING:``) count as module-level imports: a
-    cycle they close is a type in the wrong layer, even though it never runs."""
+    cycle they close is a type in the wrong layer, even though it never runs.
+    """
     found: set[str] = set()
 
     def visit(node: ast.AST, nested: bool) -> None:
@@ -50,7 +51,8 @@ def import_graph(
     top_level_only: bool, root: Path = ROOT, packages: dict[str, str] = PACKAGES
 ) -> nx.DiGraph:
     """Module → imported internal module, over every module of ``packages`` (installed
-    name → folder under ``root``; by default the four packages of the repository)."""
+    name → folder under ``root``; by default the four packages of the repository).
+    """
     files = {
         _module_name(package, path, root / folder): path
         for package, folder in packages.items()
@@ -112,7 +114,8 @@ def test_no_engine_module_imports_a_backend():
 
 def test_every_package_is_installed():
     """pyproject.toml lists every package of the repository (a subpackage missing there
-    imports from a checkout but is absent from the installed wheel)."""
+    imports from a checkout but is absent from the installed wheel).
+    """
     import tomllib
 
     setup = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]

@@ -1,5 +1,6 @@
 """The backend contract (scarlet.testing) run against all three backends, and the
-registry's checks of plug-ins."""
+registry's checks of plug-ins.
+"""
 
 from __future__ import annotations
 

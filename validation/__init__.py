@@ -1,4 +1,6 @@
-"""The validation suite: how far the sphere method is from exact geometry, and both
+"""The validation suite: both backends against each other and against known answers.
+
+The validation suite: how far the sphere method is from exact geometry, and both
 against known answers.
 
 ``scarlet validate --out DIR [--quick]`` (``python -m scarlet_validation``, or ``python -m

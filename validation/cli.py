@@ -86,8 +86,11 @@ def configure_compare_parser(p: argparse.ArgumentParser) -> None:
 
 
 def run_compare_command(args: argparse.Namespace) -> int:
-    """Compare both backends on a config; exit status 1 if a build failed or broke an
-    invariant (porosity differences between backends are findings, not errors)."""
+    """Compare both backends on a config.
+
+    Exit status 1 if a build failed or broke an
+    invariant (porosity differences between backends are findings, not errors).
+    """
     from scarlet_validation.compare import compare_config
 
     check_workers(args.scheduler, args.workers)

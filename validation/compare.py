@@ -231,8 +231,10 @@ def summarise(
 def band_curves(
     records: Sequence[RunRecord], envelopes: Sequence[str] = ("mesh",)
 ) -> dict[str, list[list[float]]]:
-    """Porosity-vs-collisions curves per (backend, setting, envelope), for bands (builds
-    with no coating particle have no curve)."""
+    """Porosity-vs-collisions curves per (backend, setting, envelope).
+
+    The curves are for bands; builds with no coating particle have no curve.
+    """
     curves: dict[str, list[list[float]]] = {}
     for record in records:
         if not record.ok:

@@ -34,8 +34,11 @@ LOOSE = {"cone_aperture_deg": 1.0, "n_rays": 1, "n_orientations": 1}
 
 
 def shapes(ctx: Context) -> dict[str, dict[str, Any]]:
-    """Name → shape table of the profile's shapes (of sphere, ellipsoid, L-shape,
-    particle.stl; the ellipsoid is the paper's fine ash)."""
+    """Name → shape table of the profile's shapes.
+
+    The shapes are among sphere, ellipsoid, L-shape and particle.stl; the ellipsoid is
+    the paper's fine ash.
+    """
     tables = {
         "sphere": {"shape": "sphere"},
         "ellipsoid": {"shape": "fine_ash"},

@@ -205,8 +205,11 @@ def arrangements() -> tuple[Arrangement, ...]:
 
 
 def facet_depth(shape: Shape) -> float:
-    """How far the faces of a (nearly spherical) mesh lie inside its circumscribed
-    sphere: circumradius minus the distance of the nearest face plane from the centre."""
+    """How far the faces of a nearly spherical mesh lie inside its circumsphere.
+
+    How far the faces of a (nearly spherical) mesh lie inside its circumscribed
+    sphere: circumradius minus the distance of the nearest face plane from the centre.
+    """
     mesh = shape.mesh
     planes = np.abs(np.einsum("ij,ij->i", mesh.face_normals, mesh.triangles[:, 0, :]))
     return shape.radius - float(planes.min())

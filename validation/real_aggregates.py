@@ -130,8 +130,11 @@ def _expected_cost(spec: RunSpec) -> float:
 
 
 def _advice(rows: list[Row], kinds: dict[str, tuple[str, str]]) -> str:
-    """What the real-aggregate rows say about the sphere backend, by particle shape and
-    setup (``kinds``: configuration label → (setup, particle shapes))."""
+    """What the real-aggregate rows say about the sphere backend.
+
+    The advice is given by particle shape and setup (``kinds``: configuration label →
+    (setup, particle shapes)).
+    """
     mesh = [r for r in rows if r.backend == "spheres" and r.envelope == "mesh"]
     if not mesh:
         return "No sphere-backend build finished."

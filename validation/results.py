@@ -1,4 +1,4 @@
-"""Validation results: one :class:`Row` per checked number, grouped in :class:`Section`\\ s.
+"""Validation results: one :class:`Row` per checked number, grouped in sections (:class:`Section`).
 
 A row is one (case, backend, envelope, setting) with the expected value, the measured
 value, their difference and the tolerance; ``results.csv`` has one line per row. A row

@@ -269,8 +269,9 @@ class Scene(ABC):
         return Contacts(result, tuple(partners))
 
     def overlapping(self, body: Body, placement: Placement, tolerance: float) -> tuple[int, ...]:
-        """Scene indices of bodies that ``body`` at ``placement`` penetrates by more than
-        ``tolerance``.
+        """Scene indices of the bodies that ``body`` at ``placement`` penetrates.
+
+        Penetrating means by more than ``tolerance``.
 
         Optional: only the validation suite's no-interpenetration check calls it (see
         :func:`supports_overlapping`). The default raises :class:`NotImplementedError`.
@@ -291,7 +292,9 @@ def supports_overlapping(scene: Scene) -> bool:
 
 
 class Backend(ABC):
-    """A collision method. Subclasses set :attr:`name`, :attr:`defaults` and implement
+    """A collision method: prepares shapes into bodies and makes scenes.
+
+    A collision method. Subclasses set :attr:`name`, :attr:`defaults` and implement
     :meth:`prepare` and :meth:`new_scene`.
 
     Parameters

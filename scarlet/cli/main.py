@@ -107,9 +107,11 @@ def _terminate(signum: int, frame: object) -> None:
 
 
 def _discard_stdout() -> None:
-    """Point standard output at the null device after its reader has gone, so that
-    Python's flush at exit does not raise BrokenPipeError again (the recipe of the
-    Python documentation, "Note on SIGPIPE")."""
+    """Point standard output at the null device after its reader has gone.
+
+    Python's flush at exit then does not raise BrokenPipeError again (the recipe of the
+    Python documentation, "Note on SIGPIPE").
+    """
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, sys.stdout.fileno())
     os.close(devnull)

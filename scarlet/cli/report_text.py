@@ -41,8 +41,11 @@ def phase_times(doc: Mapping[str, Any]) -> Iterator[tuple[str, float]]:
 
 
 def fractal_lines(doc: Mapping[str, Any]) -> list[str]:
-    """The summary line of the fractal dimension: the value with its 95 % interval, or
-    why there is none."""
+    """The summary line of the fractal dimension.
+
+    The value with its 95 % interval, or
+    why there is none.
+    """
     value = doc.get("fractal_dimension")
     if value is None:
         note = doc.get("fractal_dimension_note")
@@ -70,8 +73,11 @@ _POWERS = {1: "", 2: "²", 3: "³"}
 
 
 def with_units(report: Mapping[str, Any], unit: str) -> dict[str, Any]:
-    """A copy of a (nested) report with every length, area and volume written with its
-    unit, and the overlap volume also as a fraction of the solid volume."""
+    """A copy of a (nested) report with its lengths, areas and volumes in units.
+
+    A copy of a (nested) report with every length, area and volume written with its
+    unit, and the overlap volume also as a fraction of the solid volume.
+    """
     out: dict[str, Any] = {}
     for key, value in report.items():
         power = DIMENSIONS.get(key)

@@ -18,8 +18,11 @@ def parse_value(text: str) -> Any:
 
 
 def key_values(pairs: Sequence[str], flag: str) -> dict[str, Any]:
-    """The ``KEY=VALUE`` pairs given to ``flag`` as a dict (a pair without ``=`` or key
-    is a :class:`~scarlet.errors.ScarletError` naming the flag)."""
+    """The ``KEY=VALUE`` pairs given to ``flag``, as a dict.
+
+    The ``KEY=VALUE`` pairs given to ``flag`` as a dict (a pair without ``=`` or key
+    is a :class:`~scarlet.errors.ScarletError` naming the flag).
+    """
     out = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")

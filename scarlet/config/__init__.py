@@ -1,2 +1,5 @@
-"""The config family: declared options, the build config and its report, presets,
-per-shape backend options, dotted-key documents and the generated config reference."""
+"""The config family: options, the build config, presets and the config reference.
+
+Also the report of ``scarlet config``, per-shape backend options and dotted-key
+documents.
+"""

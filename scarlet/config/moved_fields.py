@@ -1,4 +1,6 @@
-"""Config fields that moved to another table: still read from their old place, with a
+"""Config fields that moved to another table, still read from their old place.
+
+Config fields that moved to another table: still read from their old place, with a
 deprecation warning that says where they live now.
 
 ``[exact] bond`` is ``[print] bond``: the necks belong to the print export, which is

@@ -112,8 +112,11 @@ def collect(
 
 
 def from_document(doc: Mapping[str, Any]) -> dict[ShapeSpec, dict[str, dict[str, Any]]]:
-    """The per-shape options of a resolved config document (``BuildConfig.to_dict()``,
-    as saved in ``metrics.json``), keyed by the shapes its placements name."""
+    """The per-shape options of a resolved config document.
+
+    The document is ``BuildConfig.to_dict()`` as saved in ``metrics.json``; the options
+    are keyed by the shapes its placements name.
+    """
     from scarlet.backend.registry import available_backends
     from scarlet.placements import ShapeSpec
 

@@ -1,10 +1,10 @@
-"""On-disk cache for per-shape preprocessing (sphere packings, convex parts).
+r"""On-disk cache for per-shape preprocessing (sphere packings, convex parts).
 
 Entries are ``.npz`` files keyed by a hash of the shape's content and the parameters
 that produced them, so a changed file or a changed option never returns a stale entry.
 The folder is ``$SCARLET_CACHE_DIR`` if set, else the platform's user cache folder
 (:func:`platformdirs.user_cache_dir`: ``~/.cache/scarlet`` on Linux,
-``~/Library/Caches/scarlet`` on macOS, ``%LOCALAPPDATA%\\scarlet\\Cache`` on Windows).
+``~/Library/Caches/scarlet`` on macOS, ``%LOCALAPPDATA%\scarlet\Cache`` on Windows).
 """
 
 from __future__ import annotations

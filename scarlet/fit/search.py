@@ -207,8 +207,11 @@ def fit_table(spec: FitSpec, ranked: Sequence[Scored]) -> str:
 
 
 def plot_fit(spec: FitSpec, ranked: Sequence[Scored], path: Path) -> None:
-    """Porosity against size of every tried setting (mean ± 1 s.d.), the observation's
-    box (±1 s.d. of each observed quantity) and the best setting marked."""
+    """Plot porosity against size of every tried setting and the observation.
+
+    Porosity against size of every tried setting (mean ± 1 s.d.), the observation's
+    box (±1 s.d. of each observed quantity) and the best setting marked.
+    """
     from matplotlib.patches import Rectangle
 
     from scarlet.plotting.figure import new_figure, save_figure
@@ -281,8 +284,11 @@ def configure_fit_parser(p: argparse.ArgumentParser) -> None:
 
 
 def run_fit_command(args: argparse.Namespace) -> int:
-    """Run ``scarlet fit`` and print the best settings (exit 0 whether or not any agrees:
-    agreement is a finding, not an error)."""
+    """Run ``scarlet fit`` and print the best settings.
+
+    The exit status is 0 whether or not any setting agrees: agreement is a finding, not
+    an error.
+    """
     try:
         ranked = run_fit(args.fit, args.out, scheduler=args.scheduler, n_workers=args.workers,
                          progress=not args.no_progress)  # fmt: skip

@@ -77,7 +77,9 @@ class BuildResult:
 def entry_travel(
     start: np.ndarray, ray: np.ndarray, target: np.ndarray, radius: float
 ) -> np.ndarray | float:
-    """Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
+    """Travel along a path before it enters a ball, less a safety margin.
+
+    Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
     ``radius`` about ``target``, less a safety margin against round-off.
 
     Every point of the path before it is farther than ``radius`` from the target;

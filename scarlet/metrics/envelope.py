@@ -140,8 +140,10 @@ class HullTracker:
         return 1e-11 * self._scale
 
     def outside(self, points: np.ndarray) -> np.ndarray:
-        """The subset of ``points`` outside the current hull (all of them while the hull
-        has no volume yet)."""
+        """The subset of ``points`` outside the current hull.
+
+        All of them while the hull has no volume yet.
+        """
         points = np.asarray(points, dtype=float)
         if not len(self._triangles):
             return points
@@ -224,7 +226,9 @@ class HullTracker:
 
 
 def _heights(points: np.ndarray, planes: np.ndarray) -> np.ndarray:
-    """Signed heights (P, F) of ``points`` (P, 3) above ``planes`` (F, 4: unit normal,
+    """Signed heights of points above planes.
+
+    Signed heights (P, F) of ``points`` (P, 3) above ``planes`` (F, 4: unit normal,
     offset).
 
     Element-wise products rather than a matrix product: for three coordinates, BLAS
@@ -272,9 +276,12 @@ def beyond_masks(
 def _beyond_masks(
     points: np.ndarray, planes: np.ndarray, tolerance: float
 ) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
-    """:func:`beyond_masks` as loops: the heights of :func:`_heights`, operation for
+    """Reference loops of :func:`beyond_masks`.
+
+    :func:`beyond_masks` as loops: the heights of :func:`_heights`, operation for
     operation. A plane is seen as soon as one point is beyond it; a point is outside as
-    soon as it is beyond one seen plane (every plane it is beyond is seen)."""
+    soon as it is beyond one seen plane (every plane it is beyond is seen).
+    """
     n_points, n_planes = points.shape[0], planes.shape[0]
     outside = np.zeros(n_points, dtype=np.bool_)
     seen = np.zeros(n_planes, dtype=np.bool_)
@@ -307,9 +314,12 @@ def _outward(points: np.ndarray, hull: ConvexHull) -> tuple[np.ndarray, np.ndarr
 
 
 def _opposite_vertices(triangles: np.ndarray) -> np.ndarray | None:
-    """For each edge of each triangle (edges 01, 12, 20), the far vertex of the triangle
+    """The far vertex across each edge of each triangle of a closed surface.
+
+    For each edge of each triangle (edges 01, 12, 20), the far vertex of the triangle
     across it, (T, 3); ``None`` unless the triangles form a closed, consistently oriented
-    surface (every directed edge once, and its reverse once)."""
+    surface (every directed edge once, and its reverse once).
+    """
     edges = triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
     far = triangles[:, [2, 0, 1]].reshape(-1)
     span = int(edges.max()) + 1
@@ -326,8 +336,11 @@ def _opposite_vertices(triangles: np.ndarray) -> np.ndarray | None:
 
 
 def _edge_keys(triangles: np.ndarray, span: int, reverse: bool = False) -> np.ndarray:
-    """One integer per directed edge of each triangle (edges 01, 12, 20), (T·3,);
-    ``reverse``: of the edges run backwards."""
+    """One integer key per directed edge of each triangle.
+
+    One integer per directed edge of each triangle (edges 01, 12, 20), (T·3,);
+    ``reverse``: of the edges run backwards.
+    """
     start, end = (
         (triangles[:, [1, 2, 0]], triangles) if reverse else (triangles, triangles[:, [1, 2, 0]])
     )
@@ -337,7 +350,9 @@ def _edge_keys(triangles: np.ndarray, span: int, reverse: bool = False) -> np.nd
 def _patch_far_vertices(
     removed: np.ndarray, around: np.ndarray, patch: np.ndarray, span: int
 ) -> np.ndarray | None:
-    """:func:`_opposite_vertices` of the patch's rows of a closed surface whose
+    """The far vertices of a patched closed surface, from the triangles near the change.
+
+    :func:`_opposite_vertices` of the patch's rows of a closed surface whose
     ``removed`` triangles are replaced by ``patch``, from the triangles near the change.
 
     ``around`` holds every kept triangle with a vertex on the removed ones. The new
@@ -372,8 +387,10 @@ def _patch_far_vertices(
 
 
 def _volume(vertices: np.ndarray, triangles: np.ndarray) -> float:
-    """Volume enclosed by closed, outward-oriented triangles (divergence theorem, about
-    the vertices' centroid to keep round-off small)."""
+    """Volume enclosed by closed, outward-oriented triangles.
+
+    By the divergence theorem, about the vertices' centroid to keep round-off small.
+    """
     centre = vertices[triangles[:, 0]].mean(axis=0)
     a, b, c = (vertices[triangles[:, k]] - centre for k in range(3))
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)

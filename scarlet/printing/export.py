@@ -1,4 +1,6 @@
-"""The print export: one aggregate and its meshes in, ``aggregate.stl`` and the print files
+"""The print export: one aggregate and its meshes in, the print files out.
+
+The print export: one aggregate and its meshes in, ``aggregate.stl`` and the print files
 out (the steps of :mod:`scarlet.printing`).
 
 :func:`export_print` is the one entry point; it needs the aggregate (placements and the
@@ -79,8 +81,11 @@ def _bonded(
     contacts: set[tuple[int, int]],
     target: PrintTarget,
 ) -> tuple[list[SimplifiedMesh], list[PlacedSurface], list[Neck]]:
-    """Steps 1 and 2 of :mod:`scarlet.printing`: each particle's simplified mesh, its
-    placed surface, and the necks."""
+    """Each particle's simplified mesh, its placed surface, and the necks.
+
+    Steps 1 and 2 of :mod:`scarlet.printing`: each particle's simplified mesh, its
+    placed surface, and the necks.
+    """
     extent, _ = _extent(items, hulls)
     first_scale = target.scale(extent)
     tolerance = DETAIL_FRACTION * target.min_feature_mm / first_scale
@@ -402,6 +407,9 @@ def export_facts(
     out_dir: str | Path,
     target: PrintTarget | None = None,
 ) -> dict[str, Any]:
-    """:func:`export_print`, its report as the facts a build merges into ``metrics.json``
-    (``{"printable": report}``)."""
+    """Run :func:`export_print`; return its report as facts for ``metrics.json``.
+
+    :func:`export_print`, its report as the facts a build merges into ``metrics.json``
+    (``{"printable": report}``).
+    """
     return {"printable": export_print(aggregate, shapes, out_dir, target).to_dict()}

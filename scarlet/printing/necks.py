@@ -39,7 +39,9 @@ BALL_TURN = (0.2, 0.8, 0.5)
 
 
 def _unit_ball() -> np.ndarray:
-    """Icosahedron corners scaled so that their hull contains the unit ball (its faces
+    """Icosahedron corners whose hull contains the unit ball.
+
+    Icosahedron corners scaled so that their hull contains the unit ball (its faces
     are at distance ≥ 1 from the centre): a capsule is never thinner than asked.
 
     Twenty faces, not a finer ball: the part of a neck left outside two nearly touching
@@ -51,7 +53,8 @@ def _unit_ball() -> np.ndarray:
     faces of the icosahedron have normals along the cube diagonals, and the pieces the
     union cuts from such a face stayed exactly coplanar in the float32 file, where
     MeshLab's self-intersection test (no tolerance) flags faces that only share a corner
-    (7 of the 9 faces it flagged on the full 27Sk21 coating, 5,210 particles)."""
+    (7 of the 9 faces it flagged on the full 27Sk21 coating, 5,210 particles).
+    """
     points = np.asarray(trimesh.creation.icosphere(subdivisions=0).vertices, dtype=float)
     points = Rotation.from_rotvec(BALL_TURN).apply(points)
     inradius = float(-ConvexHull(points).equations[:, 3].max())
@@ -67,8 +70,11 @@ NECK_TRIANGLES = 100
 
 @dataclass(frozen=True)
 class Neck:
-    """A neck between particles ``i`` and ``j``: a capsule of ``diameter`` from the
-    closest point ``a`` on i's surface to the closest point ``b`` on j's."""
+    """A neck between particles ``i`` and ``j``: a capsule between their surfaces.
+
+    A neck between particles ``i`` and ``j``: a capsule of ``diameter`` from the
+    closest point ``a`` on i's surface to the closest point ``b`` on j's.
+    """
 
     i: int
     j: int
@@ -77,9 +83,12 @@ class Neck:
     diameter: float
 
     def solid(self) -> manifold3d.Manifold:
-        """The capsule as a closed solid; a single ball about the midpoint when the gap is
+        """The capsule as a closed solid.
+
+        A single ball about the midpoint when the gap is
         under half the diameter (it still reaches a quarter diameter into both solids,
-        and a hull of two nearly coincident balls would be all sliver triangles)."""
+        and a hull of two nearly coincident balls would be all sliver triangles).
+        """
         ball = 0.5 * self.diameter * UNIT_BALL
         if np.linalg.norm(self.b - self.a) < 0.5 * self.diameter:
             return manifold3d.Manifold.hull_points(ball + 0.5 * (self.a + self.b))

@@ -76,8 +76,11 @@ class PlacedSurface:
 
 
 class TreeCache:
-    """FCL trees of scaled meshes, built on first use, the least recently used dropped
-    once more than ``capacity`` triangles are held."""
+    """FCL trees of scaled meshes, built on first use, with a triangle budget.
+
+    FCL trees of scaled meshes, built on first use, the least recently used dropped
+    once more than ``capacity`` triangles are held.
+    """
 
     def __init__(self, capacity: int = CACHE_TRIANGLES) -> None:
         self.capacity = capacity
@@ -130,8 +133,11 @@ def _edge_hits(edges: np.ndarray, triangle: np.ndarray) -> np.ndarray:
 
 
 def crossing_point(first: np.ndarray, second: np.ndarray) -> np.ndarray | None:
-    """Midpoint of the segment where two crossing triangles (3, 3) meet, or ``None`` when
-    no edge of either crosses the other (they do not cross, or are coplanar)."""
+    """Midpoint of the segment where two crossing triangles meet.
+
+    Midpoint of the segment where two crossing triangles (3, 3) meet, or ``None`` when
+    no edge of either crosses the other (they do not cross, or are coplanar).
+    """
     hits = np.vstack([_edge_hits(_edges(first), second), _edge_hits(_edges(second), first)])
     if len(hits) == 0:
         return None

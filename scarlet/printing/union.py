@@ -36,14 +36,19 @@ SOLID_BYTES_PER_TRIANGLE = 600
 
 
 def estimated_bytes(n_triangles: int, later_bytes_per_triangle: float = 0.0) -> int:
-    """Peak memory of the union of solids with ``n_triangles`` in total, and of the
-    phases after it that hold the solid and need ``later_bytes_per_triangle`` more."""
+    """Peak memory of the union of solids and of the phases after it.
+
+    Peak memory of the union of solids with ``n_triangles`` in total, and of the
+    phases after it that hold the solid and need ``later_bytes_per_triangle`` more.
+    """
     later = SOLID_BYTES_PER_TRIANGLE + later_bytes_per_triangle
     return int(max(UNION_BYTES_PER_TRIANGLE, later) * n_triangles)
 
 
 def check_memory(n_triangles: int, what: str, later_bytes_per_triangle: float = 0.0) -> int:
-    """Estimate the union's memory (see :func:`estimated_bytes`); refuse clearly if the
+    """Estimate the union's memory; refuse clearly if the machine cannot give it.
+
+    Estimate the union's memory (see :func:`estimated_bytes`); refuse clearly if the
     machine cannot give it.
 
     Returns

@@ -1,2 +1,7 @@
-"""How a run uses the machine: optional compiled kernels, the memory check, progress
-bars and the resumable parallel task runner."""
+"""How a run uses the machine: compiled kernels, memory, progress, parallel tasks.
+
+Modules: :mod:`~scarlet.runtime.jit` (optional numba kernels),
+:mod:`~scarlet.runtime.memory` (refuse up front what cannot fit),
+:mod:`~scarlet.runtime.progress` (progress bars) and :mod:`~scarlet.runtime.parallel`
+(the resumable parallel task runner).
+"""

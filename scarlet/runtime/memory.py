@@ -19,8 +19,11 @@ USABLE_FRACTION = 0.8
 
 
 def available_bytes() -> int | None:
-    """Memory available to a new allocation without swapping (``MemAvailable`` on Linux,
-    free physical pages elsewhere), or ``None`` when the platform does not say."""
+    """Memory available to a new allocation without swapping.
+
+    ``MemAvailable`` on Linux, free physical pages elsewhere, or ``None`` when the
+    platform does not say.
+    """
     try:
         for line in _MEMINFO.read_text().splitlines():
             if line.startswith("MemAvailable:"):

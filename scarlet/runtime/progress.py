@@ -55,11 +55,6 @@ def enable(on: bool = True) -> None:
     _state["enabled"] = on
 
 
-def is_enabled() -> bool:
-    """Whether progress bars are shown."""
-    return _state["enabled"]
-
-
 @contextmanager
 def task(description: str, total: int | None = None, unit: str = "step") -> Iterator[Task]:
     """A phase with a progress bar when progress is enabled, silent otherwise.

@@ -1,2 +1,4 @@
-"""Shapes: the Shape and its facts, built-in shapes, mesh-file reading, repair, multi-body
-fusion, and placed meshes with their STL writer."""
+"""Shapes: the Shape and its facts, built-in shapes, reading, repair and fusion.
+
+Also the placed meshes of an aggregate and their STL writer.
+"""

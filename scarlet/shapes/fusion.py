@@ -69,8 +69,11 @@ def body_gaps(meshes: list[trimesh.Trimesh], limit: float) -> np.ndarray:
 
 
 def _bridge(a: trimesh.Trimesh, b: trimesh.Trimesh, diameter: float) -> manifold3d.Manifold:
-    """A ball of ``diameter`` about the midpoint of the closest points of the two bodies
-    (a vertex of one and its closest point on the other)."""
+    """A ball of ``diameter`` joining two bodies where they are closest.
+
+    A ball of ``diameter`` about the midpoint of the closest points of the two bodies
+    (a vertex of one and its closest point on the other).
+    """
     best = None
     for own, other in ((a, b), (b, a)):
         closest, distance = _closest(own.vertices, other)

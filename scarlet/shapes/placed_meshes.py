@@ -87,7 +87,9 @@ def decimated(
 
 
 def triangles_per_particle(n_bodies: int, max_bytes: float | None) -> int | None:
-    """The most triangles each of ``n_bodies`` meshes may have for a binary STL of at most
+    """The most triangles per mesh for a binary STL of at most ``max_bytes``.
+
+    The most triangles each of ``n_bodies`` meshes may have for a binary STL of at most
     ``max_bytes`` (``None``: no limit).
 
     Raises

@@ -93,9 +93,12 @@ def _file_name(key: str) -> str:
 
 
 def plotted_keys(spec: SweepSpec) -> list[str]:
-    """Swept keys that get a final-porosity plot: all but those that only labelled
+    """Swept keys that get a final-porosity plot.
+
+    All but those that only labelled
     ``[[runs]]`` entries set (their label names the combination, e.g. one shape's e and f
-    set on both the core and the coating, so they are not separate axes)."""
+    set on both the core and the coating, so they are not separate axes).
+    """
     return [
         key
         for key in spec.keys

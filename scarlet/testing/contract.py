@@ -74,6 +74,7 @@ class BackendContract:
         return backend, body, scene
 
     def test_declares_a_name_and_options(self) -> None:
+        """The backend registers under its name and documents every option and flag."""
         from scarlet.backend.registry import get_backend
 
         cls = self.backend_class
@@ -86,6 +87,7 @@ class BackendContract:
             assert flag.option in cls.option_table, flag
 
     def test_unknown_option_is_a_config_error(self) -> None:
+        """An option the backend does not declare is a config error naming its table."""
         import pytest
 
         from scarlet.errors import ConfigError
@@ -94,6 +96,7 @@ class BackendContract:
             self.backend_class({"no_such_option_anywhere": 1})
 
     def test_head_on_contact_of_two_spheres(self) -> None:
+        """A unit sphere shot at another stops one diameter from it, touching it."""
         _, body, scene = self._two_spheres()
         tolerance = 1e-4
         contact = scene.first_contact(
@@ -105,6 +108,7 @@ class BackendContract:
         assert contact.partners == (0,)
 
     def test_a_body_that_passes_by_misses(self) -> None:
+        """A body whose path passes the scene by has no contact."""
         _, body, scene = self._two_spheres()
         start = np.array([-5.0, 3.0, 0.0])
         assert (
@@ -113,6 +117,7 @@ class BackendContract:
         )
 
     def test_max_travel_stops_the_search(self) -> None:
+        """No contact is reported beyond the query's ``max_travel``."""
         _, body, scene = self._two_spheres()
         assert (
             scene.first_contact(ContactQuery.one(body, 1.0, np.eye(3), -5.0 * _X, _X, 2.0, 1e-4))
@@ -120,6 +125,7 @@ class BackendContract:
         )
 
     def test_min_travel_may_cut_the_search_short(self) -> None:
+        """A search may stop at a contact before ``min_travel`` (the caller discards it)."""
         _, body, scene = self._two_spheres()
         contact = scene.first_contact(
             ContactQuery.one(body, 1.0, np.eye(3), -5.0 * _X, _X, 10.0, 1e-4), min_travel=6.0
@@ -127,6 +133,7 @@ class BackendContract:
         assert contact is not None and contact.travel < 6.0
 
     def test_scale_is_applied(self) -> None:
+        """The moving body is scaled by the query's scale."""
         _, body, scene = self._two_spheres()
         contact = scene.first_contact(
             ContactQuery.one(body, 2.0, np.eye(3), -5.0 * _X, _X, 10.0, 1e-4)
@@ -136,12 +143,14 @@ class BackendContract:
         assert abs(contact.travel - 3.5) <= 2 * self.contact_accuracy
 
     def test_scene_counts_its_bodies(self) -> None:
+        """``Scene.add`` returns consecutive indices and ``len`` counts the bodies."""
         _, body, scene = self._two_spheres()
         second = Placement(body.shape.spec, 1.0, np.eye(3), 3.0 * _X)
         assert scene.add(body, second) == 1
         assert len(scene) == 2
 
     def test_overlapping_is_optional_and_correct_when_present(self) -> None:
+        """``overlapping`` raises ``NotImplementedError`` or finds exactly the penetrated bodies."""
         _, body, scene = self._two_spheres()
         if not supports_overlapping(scene):
             import pytest
@@ -155,6 +164,7 @@ class BackendContract:
         assert scene.overlapping(body, apart, 1e-4) == ()
 
     def test_envelope_points_and_describe(self) -> None:
+        """Envelope points are finite and within the bounding sphere; ``describe`` is JSON."""
         backend, body, _ = self._two_spheres()
         placement = Placement(body.shape.spec, 2.0, np.eye(3), np.array([1.0, 2.0, 3.0]))
         points = np.asarray(backend.envelope_points(body, placement))
@@ -165,6 +175,7 @@ class BackendContract:
         json.dumps(backend.describe(body))
 
     def test_builds_reproducibly_without_lonely_particles(self, tmp_path: Path) -> None:
+        """A build is reproducible, every particle touches another, and the export writes."""
         from scarlet.config.build_config import BuildConfig
         from scarlet.growth.driver import grow
 

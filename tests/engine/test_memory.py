@@ -41,7 +41,8 @@ def test_exact_export_too_big_for_memory_is_refused_before_anything_is_written(
 def test_the_full_27sk21_exact_export_fits_24_gb_and_is_refused_clearly_below(monkeypatch):
     """The estimate of the 5,210-particle 27Sk21 loose export at 50 mm (1,010,454
     simplified particle triangles and 9,093 necks, measured) fits a 24 GB machine; on
-    one with 3 GB free it is refused before the union, naming the file and the way out."""
+    one with 3 GB free it is refused before the union, naming the file and the way out.
+    """
     n_triangles = 1_010_454 + NECK_TRIANGLES * 9_093
     monkeypatch.setattr(scarlet.runtime.memory, "available_bytes", lambda: 24 * 2**30)
     need = check_memory(n_triangles, "out/aggregate.stl", LATER_BYTES_PER_TRIANGLE)

@@ -112,7 +112,8 @@ def test_coordination_of_a_chain_is_hit_and_stick():
 
 def synthetic_growth(dimension: float, decades: float, rows: int = 200):
     """V and R_g of an aggregate whose coating follows V / v = 1.3 (R_g / a)^D exactly,
-    from a core of volume 1 over ``decades`` of R_g."""
+    from a core of volume 1 over ``decades`` of R_g.
+    """
     a, v = 0.5, 0.6
     rg = a * np.logspace(0.0, decades, rows) * 2.0
     return 1.3 * v * (rg / a) ** dimension, rg, v, a

@@ -1,5 +1,6 @@
 """Output folders: the order of the build phases, the "complete" marker, resume and
-overwrite (nothing is lost or replaced silently)."""
+overwrite (nothing is lost or replaced silently).
+"""
 
 from __future__ import annotations
 

@@ -118,7 +118,8 @@ def test_overlapping_reports_penetration_deeper_than_the_tolerance(backend, sphe
 
 def _assert_no_interpenetration(backend, aggregate, shapes) -> None:
     """Every pair whose bounding spheres meet is checked twice: the exact meshes with
-    FCL collide (triangle tests) and the backend's own parts with FCL collide."""
+    FCL collide (triangle tests) and the backend's own parts with FCL collide.
+    """
     meshes = mesh_objects(aggregate, shapes)
     bodies = {spec: backend.prepare(shape) for spec, shape in shapes.items()}
     pairs = close_pairs(aggregate, shapes)

@@ -1,5 +1,6 @@
 """Faces that touch another face (scarlet.printing.checks.contacts): the cases a strict mesh
-checker flags, and those it must not."""
+checker flags, and those it must not.
+"""
 
 from __future__ import annotations
 
@@ -136,7 +137,8 @@ def test_contacts_are_the_crossings_of_faces_in_general_position(seed) -> None:
 def _special_pairs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
     """Pairs in the configurations the contact test treats apart: random ones, pairs in
     one plane (overlapping or not), pairs sharing a corner (in a plane or not), corners
-    and edges lying on the other face."""
+    and edges lying on the other face.
+    """
     first, second = rng.random((n, 3, 3)), rng.random((n, 3, 3))
     ids_1, ids_2 = np.arange(3 * n).reshape(n, 3), np.arange(3 * n, 6 * n).reshape(n, 3)
     kind = np.arange(n) % 5

@@ -1,5 +1,6 @@
 """The independent crossing check of print meshes (scarlet.printing.checks.crossings): the compiled
-kernel against the numpy reference, and both against analytic cases and brute force."""
+kernel against the numpy reference, and both against analytic cases and brute force.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """Fills of the tangles the sliver clean-up leaves (scarlet.printing.cleanup.fills) and
-their place in the print surface's making (scarlet.printing.cleanup.surface)."""
+their place in the print surface's making (scarlet.printing.cleanup.surface).
+"""
 
 from __future__ import annotations
 

@@ -30,7 +30,8 @@ def test_necks_are_those_of_the_previous_patch_search_on_a_real_aggregate() -> N
     """The first 100 particles of an exact-backend 27Sk21 loose build: the same pairs
     and diameters as the k-d tree patch search this replaced (reference file), the same
     closest points where the surfaces are apart, and, where the simplified surfaces
-    cross, one point of the crossing (the old search gave any point pair of it)."""
+    cross, one point of the crossing (the old search gave any point pair of it).
+    """
     aggregate, shapes = _load("27Sk21_loose_exact_100.json")
     reference = json.loads((DATA / "27Sk21_loose_exact_100_necks.json").read_text())["necks"]
     necks = aggregate_necks(aggregate, shapes)
@@ -92,7 +93,8 @@ def test_tree_cache_builds_once_per_scale_and_drops_the_oldest() -> None:
 def test_a_sphere_grown_aggregate_exports_as_one_body(tmp_path) -> None:
     """50 particles of a sphere-backend 27Sk21 loose build (meshes overlap, or leave
     gaps, where only their spheres touched): every recorded contact is bonded, and the
-    print is one body."""
+    print is one body.
+    """
     aggregate, shapes = _load("27Sk21_loose_spheres_50.json")
     target = PrintTarget()
     report = export_print(aggregate, shapes, tmp_path, target=target)

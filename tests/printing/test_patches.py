@@ -1,5 +1,6 @@
 """Local patches of a closed mesh (scarlet.printing.cleanup.patches) and the box query they use
-(scarlet.printing.checks.crossings.faces_meeting), and the sliver clean-up's collapse rule."""
+(scarlet.printing.checks.crossings.faces_meeting), and the sliver clean-up's collapse rule.
+"""
 
 from __future__ import annotations
 
@@ -88,7 +89,8 @@ def test_new_faces_are_tested_against_the_faces_outside_the_patch_only() -> None
 def _flat_box_with_short_edge(lift: float) -> tuple[np.ndarray, np.ndarray, int, int]:
     """A unit cube subdivided three times (edges 1/8), one vertex v inside the top face
     moved to 0.02 from its neighbour u (and ``lift`` off the face): its thin faces have
-    areas about 1e-3. Returns vertices, faces, u, v."""
+    areas about 1e-3. Returns vertices, faces, u, v.
+    """
     box = trimesh.creation.box()
     for _ in range(3):
         box = box.subdivide()

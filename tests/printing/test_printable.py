@@ -69,7 +69,8 @@ def assert_print_ready(report, folder, target: PrintTarget) -> None:
     """What a lab checks: one closed body, no self-intersection (our own test and
     MeshLab's, when installed), every neck at least the minimum feature at print scale,
     the print's longest side equal to size_mm, volume = solid + bond volume, and no
-    sliver (no angle under 1°, no area under (f/20)², in the float32 file)."""
+    sliver (no angle under 1°, no area under (f/20)², in the float32 file).
+    """
     assert report.printable, report.reasons
     assert report.slivers == 0 and report.notes == ()
     assert report.watertight and report.n_bodies == 1 and report.pinch_points == 0

@@ -1,5 +1,6 @@
 """Sliver clean-up of print meshes (scarlet.printing.cleanup.slivers and .flips) on
-constructed caps and needles."""
+constructed caps and needles.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ from scarlet.printing.cleanup.slivers import remove_slivers
 def _with_cap(height: float) -> tuple[np.ndarray, np.ndarray, int]:
     """An icosphere with one face (a, b, x) split at a point c just off the middle of ab
     (``height`` towards x): a cap (a, b, c) with an angle near 180° at c and no short
-    edge. Returns the vertices, faces and the cap's index."""
+    edge. Returns the vertices, faces and the cap's index.
+    """
     sphere = trimesh.creation.icosphere(2)
     vertices, faces = np.asarray(sphere.vertices), np.asarray(sphere.faces)
     a, b, x = faces[0]
@@ -115,7 +117,8 @@ def _blocked_needle() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     common neighbour x (the tent of faces w b u, u b x, b w x over them), and only a
     flip of ux or wx (with c or d beyond them) opens the collapse. The needle's long
     edges are open (nothing to flip) and only u and w may move. Returns the vertices,
-    the faces (the four faces on ux and wx first) and the movable mask."""
+    the faces (the four faces on ux and wx first) and the movable mask.
+    """
     names = ["u", "w", "a", "b", "x", "c", "d"]
     points = {
         "u": (0.0, 0.0, 0.0),

@@ -1,5 +1,6 @@
 """Batched sphere contact (scarlet_spheres.batched, scarlet_spheres.compiled) against the
-one-candidate analytic contact, and the engine's batched candidate loop."""
+one-candidate analytic contact, and the engine's batched candidate loop.
+"""
 
 from __future__ import annotations
 
@@ -119,7 +120,8 @@ def test_touching_and_grazing_single_spheres(compiled) -> None:
 
 def _inward_cone(scene: SphereSet, m: int, seed: int) -> tuple[tuple, SelectionBound]:
     """Arguments of ``batched_contacts`` for ``m`` random candidates shot at the origin
-    from every side, and the engine's bound for them."""
+    from every side, and the engine's bound for them.
+    """
     rng = np.random.default_rng(seed)
     body = _body(*_cluster(rng, 40, 0.8))
     paths = rng.normal(size=(m, 3))

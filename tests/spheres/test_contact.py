@@ -1,5 +1,6 @@
 """Sphere contact (scarlet_spheres.contact, .sphere_set, .clusters, .impacts) and the sphere
-backend (scarlet_spheres.backend)."""
+backend (scarlet_spheres.backend).
+"""
 
 from __future__ import annotations
 

@@ -33,7 +33,8 @@ def _pack(shape: Shape, n: int, rule: str = "surface", seed: int = 7) -> tuple[n
 
 def _winding_number(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
     """Generalised winding number (Jacobson et al. 2013), brute force over triangles:
-    1 inside a closed outward mesh, 0 outside; independent of any ray test."""
+    1 inside a closed outward mesh, 0 outside; independent of any ray test.
+    """
     tri = np.asarray(mesh.triangles)[None] - points[:, None, None, :]
     a, b, c = tri[:, :, 0], tri[:, :, 1], tri[:, :, 2]
     la, lb, lc = (np.linalg.norm(v, axis=2) for v in (a, b, c))

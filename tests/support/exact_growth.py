@@ -30,7 +30,8 @@ def grow(
     scales: tuple[float, float] = (1.0, 1.0),
 ) -> Aggregate:
     """Place ``count`` particles, each shot from far out straight at the centre along a
-    random direction with a random orientation (misses are retried)."""
+    random direction with a random orientation (misses are retried).
+    """
     core_body, core_scale = core
     growth = RayGrowth(
         scene, core_body, core_scale, particle, np.random.default_rng(seed), scales=scales,

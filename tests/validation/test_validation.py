@@ -1,5 +1,6 @@
 """The validation suite: its reference geometry, its checks, ``scarlet compare`` and the
-quick set end to end (CI fails when a validation case fails)."""
+quick set end to end (CI fails when a validation case fails).
+"""
 
 from __future__ import annotations
 

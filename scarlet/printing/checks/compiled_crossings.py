@@ -1,5 +1,6 @@
-"""Optional compiled kernel of the crossing and contact checks (numba, see
-:mod:`scarlet.runtime.jit`).
+"""Optional compiled kernel of the crossing and contact checks.
+
+Compiled with numba where it is installed (:mod:`scarlet.runtime.jit`).
 
 :func:`crossing_flags` descends the box tree of :mod:`scarlet.printing.checks.crossings` against
 itself depth first (a stack of node pairs) and tests each candidate pair as it is
@@ -24,8 +25,11 @@ from scarlet.runtime.jit import AVAILABLE, compiled
 
 
 def _plane_distances(tri: np.ndarray, a: int, other: np.ndarray, b: int, out: np.ndarray):
-    """Unit normal of ``tri[a]`` and the signed distances of ``other[b]``'s corners to its
-    plane (into ``out``); the normal is NaN for a degenerate triangle."""
+    """Unit normal of one triangle and the distances of another's corners to its plane.
+
+    Unit normal of ``tri[a]`` and the signed distances of ``other[b]``'s corners to its
+    plane (into ``out``); the normal is NaN for a degenerate triangle.
+    """
     ux, uy, uz = (
         tri[a, 1, 0] - tri[a, 0, 0],
         tri[a, 1, 1] - tri[a, 0, 1],
@@ -93,8 +97,11 @@ def _pair_crosses(
 
 
 def _pairs_cross(first: np.ndarray, second: np.ndarray, tol: float) -> np.ndarray:
-    """:func:`_pair_crosses` of every pair (P, 3, 3): the kernel compared with the
-    reference :func:`scarlet.printing.checks.crossings.crossing`."""
+    """The compiled crossing test of every pair (for comparison with the reference).
+
+    :func:`_pair_crosses` of every pair (P, 3, 3): the kernel compared with the
+    reference :func:`scarlet.printing.checks.crossings.crossing`.
+    """
     out = np.zeros(first.shape[0], dtype=np.bool_)
     work = np.empty((2, 3))
     for p in range(first.shape[0]):
@@ -167,8 +174,11 @@ def _arc(t: np.ndarray, corner: int) -> tuple[float, float]:
 def _coplanar_touch(
     first, a, second, b, faces_a, faces_b, drop: int, tol: float, flat: np.ndarray
 ) -> bool:
-    """The coplanar test of :func:`scarlet.printing.checks.contacts.pair_contacts` (in the plane
-    without axis ``drop``; ``flat`` (2, 3, 2) holds the 2-D triangles)."""
+    """The coplanar contact test of two triangles in 2-D.
+
+    The coplanar test of :func:`scarlet.printing.checks.contacts.pair_contacts` (in the plane
+    without axis ``drop``; ``flat`` (2, 3, 2) holds the 2-D triangles).
+    """
     keep_0, keep_1 = (1, 2) if drop == 0 else ((0, 2) if drop == 1 else (0, 1))
     for k in range(3):
         flat[0, k, 0], flat[0, k, 1] = first[a, k, keep_0], first[a, k, keep_1]
@@ -203,8 +213,11 @@ def _pair_touches(
     work: np.ndarray,
     flat: np.ndarray,
 ) -> bool:
-    """Whether ``first[a]`` and ``second[b]`` (corners ``faces_a``, ``faces_b``) meet beyond
-    the corners they share: :func:`scarlet.printing.checks.contacts.pair_contacts` of one pair."""
+    """Whether two triangles meet beyond the corners they share.
+
+    Whether ``first[a]`` and ``second[b]`` (corners ``faces_a``, ``faces_b``) meet beyond
+    the corners they share: :func:`scarlet.printing.checks.contacts.pair_contacts` of one pair.
+    """
     n1x, n1y, n1z = _plane_distances(first, a, second, b, work[0])
     _snap(work[0], tol)
     if _one_side(work[0]):
@@ -237,8 +250,11 @@ def _pair_touches(
 def _pairs_touch(
     first: np.ndarray, second: np.ndarray, first_ids: np.ndarray, second_ids: np.ndarray, tol
 ) -> np.ndarray:
-    """:func:`_pair_touches` of every pair: the kernel compared with the reference
-    :func:`scarlet.printing.checks.contacts.pair_contacts`."""
+    """The compiled contact test of every pair (for comparison with the reference).
+
+    :func:`_pair_touches` of every pair: the kernel compared with the reference
+    :func:`scarlet.printing.checks.contacts.pair_contacts`.
+    """
     out = np.zeros(first.shape[0], dtype=np.bool_)
     work = np.empty((2, 3))
     flat = np.empty((2, 3, 2))
@@ -264,10 +280,13 @@ def _boxes_meet(low_a: np.ndarray, high_a: np.ndarray, low_b: np.ndarray, high_b
 
 
 def _leaf_pair(mesh, tol, touch, bad, work, other_low, other_high, slots_a, slots_b) -> None:
-    """Test the triangles in two ranges of leaf slots (each pair once when the ranges
+    """Test the triangles of two leaf-slot ranges against each other and flag them.
+
+    Test the triangles in two ranges of leaf slots (each pair once when the ranges
     are one leaf) and flag those that cross (``touch``: that touch,
     :func:`_pair_touches`); a triangle of the first leaf is paired only if its box
-    meets the other leaf's box (``other_low``, ``other_high``)."""
+    meets the other leaf's box (``other_low``, ``other_high``).
+    """
     tri, faces, order, box_low, box_high, is_query, flat = mesh
     same = slots_a[0] == slots_b[0]
     for si in range(slots_a[0], slots_a[1]):
@@ -289,8 +308,11 @@ def _leaf_pair(mesh, tol, touch, bad, work, other_low, other_high, slots_a, slot
 
 
 def _pair_meets(tri, i, j, faces, tol, touch, work, flat) -> bool:
-    """:func:`_pair_touches` of triangles i and j if ``touch``, else
-    :func:`_pair_crosses`."""
+    """The contact or the crossing test of triangles i and j.
+
+    :func:`_pair_touches` of triangles i and j if ``touch``, else
+    :func:`_pair_crosses`.
+    """
     if touch:
         return _pair_touches(tri, i, tri, j, faces[i], faces[j], tol, work, flat)
     return _pair_crosses(tri, i, tri, j, tol, work)
@@ -309,9 +331,12 @@ def _crossing_flags(
     tol: float,
     touch: bool,
 ) -> np.ndarray:
-    """Mask of the triangles crossing another (``touch``: touching another, their boxes
+    """Mask of the triangles crossing (or touching) another, by a depth-first descent.
+
+    Mask of the triangles crossing another (``touch``: touching another, their boxes
     grown by ``tol``): the tree descended against itself depth first (node pairs
-    a ≤ b), each candidate pair tested as it is found."""
+    a ≤ b), each candidate pair tested as it is found.
+    """
     m = tri.shape[0]
     grow = tol if touch else 0.0
     box_low = np.empty((m, 3))  # triangle boxes in leaf-slot order
@@ -361,10 +386,13 @@ def _subset_flags(
     is_query: np.ndarray,
     tol: float,
 ) -> np.ndarray:
-    """Mask of the triangles crossing another, for the pairs with a triangle of a small
+    """Mask of the triangles crossing another, for pairs with a triangle of ``subset``.
+
+    Mask of the triangles crossing another, for the pairs with a triangle of a small
     ``subset``: every triangle descends the tree of the subset's triangles (``subset``
     in leaf order) and is tested against those whose boxes meet its own (each pair of two
-    subset triangles once)."""
+    subset triangles once).
+    """
     m, k = tri.shape[0], subset.shape[0]
     bad = np.zeros(m, dtype=np.bool_)
     work = np.empty((2, 3))

@@ -88,8 +88,11 @@ def _one_side(distance: np.ndarray) -> np.ndarray:
 
 
 def _in_plane(tri: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """2-D coordinates of (P, 3, 3) triangles in the plane of ``normal`` (P, 3): the axis
-    along its largest component dropped."""
+    """2-D coordinates of triangles in the plane of their normal.
+
+    2-D coordinates of (P, 3, 3) triangles in the plane of ``normal`` (P, 3): the axis
+    along its largest component dropped.
+    """
     drop = np.argmax(np.abs(normal), axis=1)
     keep = np.array([[1, 2], [0, 2], [0, 1]])[drop]
     return np.take_along_axis(tri, keep[:, None, :], axis=2)
@@ -138,9 +141,11 @@ def _arc(tri: np.ndarray, corner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _angles_overlap(
     a: np.ndarray, corner_a: np.ndarray, b: np.ndarray, corner_b: np.ndarray
 ) -> np.ndarray:
-    """Whether the angles of two 2-D triangles at their shared corner overlap or share a
-    side: each triangle lies in its angle, so triangles whose angles are apart meet only
-    at the corner."""
+    """Whether the angles of two 2-D triangles at their shared corner overlap.
+
+    Overlapping includes sharing a side. Each triangle lies in its angle, so triangles
+    whose angles are apart meet only at the corner.
+    """
     start_a, size_a = _arc(a, corner_a)
     start_b, size_b = _arc(b, corner_b)
     offset = np.mod(start_b - start_a, 2.0 * np.pi)  # where b's arc starts, within a's frame
@@ -158,8 +163,11 @@ def _side(start: np.ndarray, end: np.ndarray, point: np.ndarray) -> np.ndarray:
 
 
 def _triangles_meet(a: np.ndarray, b: np.ndarray, tol: float) -> np.ndarray:
-    """Whether 2-D triangles sharing no corner meet (within ``tol``): two edges meet, or
-    one triangle holds a corner of the other."""
+    """Whether 2-D triangles sharing no corner meet (within ``tol``).
+
+    Two edges meet, or
+    one triangle holds a corner of the other.
+    """
     p0, p1 = a[:, :, None, :], np.roll(a, -1, axis=1)[:, :, None, :]  # (P, 3, 1, 2)
     q0, q1 = b[:, None, :, :], np.roll(b, -1, axis=1)[:, None, :, :]  # (P, 1, 3, 2)
     side_q0, side_q1 = _side(p0, p1, q0), _side(p0, p1, q1)

@@ -131,8 +131,9 @@ def meeting_pairs(
     query_low: np.ndarray,
     query_high: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Every (query box, triangle) pair whose boxes meet, by descending the tree with all
-    the query boxes at once, a level at a time.
+    """Every (query box, triangle) pair whose boxes meet.
+
+    The tree is descended with all the query boxes at once, a level at a time.
 
     Parameters
     ----------
@@ -200,8 +201,11 @@ def _child_pairs(pairs: np.ndarray) -> np.ndarray:
 
 
 def leaf_pairs(tree: BoxTree, active: np.ndarray) -> Iterator[np.ndarray]:
-    """Pairs (a ≤ b) of leaves whose boxes meet and which hold a query triangle, found by
-    descending the tree against itself, in batches of at most :data:`NODE_BATCH`."""
+    """Pairs of leaves whose boxes meet and which hold a query triangle.
+
+    Pairs (a ≤ b) of leaves whose boxes meet and which hold a query triangle, found by
+    descending the tree against itself, in batches of at most :data:`NODE_BATCH`.
+    """
     stack = [np.array([[1, 1]])] if active[1] else []
     while stack:
         pairs = stack.pop()
@@ -225,8 +229,10 @@ def candidate_pairs(
     faces: np.ndarray,
     is_query: np.ndarray,
 ) -> Iterator[np.ndarray]:
-    """Pairs of triangles, one of them a query, whose boxes overlap and which share no
-    edge, each unordered pair once, in batches (the numpy broad phase).
+    """Pairs of triangles, one of them a query, whose boxes overlap.
+
+    Pairs that share an edge are left out; each unordered pair comes once, in batches
+    (the numpy broad phase).
 
     Parameters
     ----------
@@ -260,8 +266,11 @@ def candidate_pairs(
 def _paired_slots(
     tree: BoxTree, slot_low: np.ndarray, slot_high: np.ndarray, leaves: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Slot pairs of leaf pairs (each pair once within one leaf) whose triangles' boxes
-    each meet the other leaf's box."""
+    """Slot pairs of leaf pairs whose triangles' boxes meet the other leaf's box.
+
+    Slot pairs of leaf pairs (each pair once within one leaf) whose triangles' boxes
+    each meet the other leaf's box.
+    """
     slots = (leaves - tree.n_leaves)[:, :, None] * LEAF_SIZE + np.arange(LEAF_SIZE)
     real = slots < len(tree.order)
     slots = np.minimum(slots, len(tree.order) - 1)
@@ -274,9 +283,12 @@ def _paired_slots(
 
 
 def plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndarray, ...]:
-    """Unit normals of ``tri``, signed distances of ``other``'s corners to their planes,
+    """Plane normals, corner distances, and whether ``other`` misses each plane.
+
+    Unit normals of ``tri``, signed distances of ``other``'s corners to their planes,
     and whether ``other`` fails to pierce the plane: it does only with corners farther
-    than ``tol`` on both sides (a corner within ``tol`` touches)."""
+    than ``tol`` on both sides (a corner within ``tol`` touches).
+    """
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     with np.errstate(divide="ignore", invalid="ignore"):
         normal /= np.linalg.norm(normal, axis=1, keepdims=True)
@@ -286,8 +298,11 @@ def plane_side(tri: np.ndarray, other: np.ndarray, tol: float) -> tuple[np.ndarr
 
 
 def line_interval(tri: np.ndarray, distance: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """Interval of the line ``axis`` covered by each triangle where it meets the other
-    triangle's plane (its corners on the plane and its edges crossing it)."""
+    """Interval of the line ``axis`` covered by each triangle.
+
+    The interval is where the triangle meets the other triangle's plane: its corners on
+    the plane and its edges crossing it.
+    """
     ends = np.roll(tri, -1, axis=1)
     d_end = np.roll(distance, -1, axis=1)
     crosses = distance * d_end < 0
@@ -337,13 +352,16 @@ def flagged_faces_numpy(
     is_query: np.ndarray,
     meets: Callable[[np.ndarray, np.ndarray], np.ndarray],
 ) -> np.ndarray:
-    """Mask of the triangles in a candidate pair (:func:`candidate_pairs` of the tree
+    """Mask of the triangles in a candidate pair for which ``meets`` holds.
+
+    Mask of the triangles in a candidate pair (:func:`candidate_pairs` of the tree
     over the boxes ``low``/``high``) for which ``meets`` holds: the numpy path, of the
     crossing check (``meets`` = :func:`crossing`) and of the contact check
     (:func:`scarlet.printing.checks.contacts.pair_contacts`).
 
     ``meets(first, second)`` takes the index arrays of a batch of pairs and returns the
-    mask of those that meet."""
+    mask of those that meet.
+    """
     bad = np.zeros(len(faces), dtype=bool)
     for pairs in candidate_pairs(tree, low, high, faces, is_query):
         hit = pairs[meets(pairs[:, 0], pairs[:, 1])]

@@ -35,7 +35,9 @@ SMALL_SUBSET = 20
 def stl_surface(
     vertices: np.ndarray, faces: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The mesh as an STL stores it: float32 coordinates, vertices at equal positions
+    """The mesh as an STL stores it.
+
+    Float32 coordinates, vertices at equal positions
     merged, and the triangles that rounding collapsed (two equal corners) dropped.
 
     Returns
@@ -86,10 +88,13 @@ def cancel_fins(tri: np.ndarray) -> np.ndarray:
 def new_faces(
     old_vertices: np.ndarray, old_faces: np.ndarray, vertices: np.ndarray, faces: np.ndarray
 ) -> np.ndarray:
-    """Indices of the faces of a mesh that are not faces of an older one: compared by
+    """Indices of the faces of a mesh that are not faces of an older one.
+
+    Compared by
     the float32 positions of their corners (the two may number their vertices apart).
     A face is old when its three corners are at old vertices' positions and the old mesh
-    has a face on those vertices."""
+    has a face on those vertices.
+    """
     old_points = np.ascontiguousarray(old_vertices, dtype=np.float32)
     points = np.ascontiguousarray(vertices, dtype=np.float32)
     old_id = _find_rows(old_points, points)[np.asarray(faces, dtype=np.int64)]
@@ -114,7 +119,8 @@ def _find_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
     Rows are looked up by a 64-bit hash of their bits (the table's sorted once, a binary
     search each) and every match is confirmed by comparing the rows, so a collision can
-    only make a row look absent."""
+    only make a row look absent.
+    """
     if len(table) == 0:
         return np.full(len(rows), -1)
 
@@ -133,8 +139,10 @@ def _find_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
 
 def vertex_faces(faces: np.ndarray, n_vertices: int) -> csr_matrix:
-    """(V, M) vertex–face incidence of the triangles ``faces`` (M, 3): row v holds the
-    faces with a corner at v."""
+    """(V, M) vertex–face incidence of the triangles ``faces``.
+
+    ``faces`` is (M, 3); row v of the sparse matrix holds the faces with a corner at v.
+    """
     return coo_matrix(
         (
             np.ones(faces.size, dtype=np.int8),
@@ -229,8 +237,11 @@ def bodies(faces: np.ndarray) -> tuple[np.ndarray, int]:
 
 @dataclass(frozen=True)
 class Cavities:
-    """Enclosed voids of a surface: ``faces`` (M,) masks their faces; ``count`` of them
-    and their total ``volume`` (positive)."""
+    """Enclosed voids of a surface.
+
+    ``faces`` (M,) masks their faces; ``count`` of them
+    and their total ``volume`` (positive).
+    """
 
     faces: np.ndarray
     count: int
@@ -238,7 +249,9 @@ class Cavities:
 
 
 def small_cavities(vertices: np.ndarray, faces: np.ndarray, size: float) -> Cavities:
-    """The enclosed voids of a closed surface whose bounding box is smaller than ``size``
+    """The enclosed voids of a closed surface smaller than ``size`` on every side.
+
+    The enclosed voids of a closed surface whose bounding box is smaller than ``size``
     on every side: bodies (:func:`bodies`) of negative volume, their faces turned inwards.
 
     A union of nearly touching meshes can trap such voids, micrometres across, where
@@ -275,9 +288,12 @@ def triangle_shape(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def triangle_quality(tri: np.ndarray, min_sine: float, min_area: float) -> np.ndarray:
-    """How far triangles (P, 3, 3) are from being slivers: the smaller of (sine of the
+    """How far triangles are from being slivers (below 1 for a sliver).
+
+    How far triangles (P, 3, 3) are from being slivers: the smaller of (sine of the
     smallest angle) / ``min_sine`` and area / ``min_area`` (no area limit when
-    ``min_area`` is 0). Below 1 for a sliver."""
+    ``min_area`` is 0). Below 1 for a sliver.
+    """
     sine, area = triangle_shape(tri)
     quality = sine / min_sine
     if min_area > 0.0:
@@ -288,8 +304,11 @@ def triangle_quality(tri: np.ndarray, min_sine: float, min_area: float) -> np.nd
 def sliver_faces(
     vertices: np.ndarray, faces: np.ndarray, min_angle_deg: float, min_area: float
 ) -> np.ndarray:
-    """Indices of the triangles with an angle below ``min_angle_deg`` or an area below
-    ``min_area`` (in the units of ``vertices`` squared)."""
+    """Indices of the sliver triangles: a small angle or a small area.
+
+    Indices of the triangles with an angle below ``min_angle_deg`` or an area below
+    ``min_area`` (in the units of ``vertices`` squared).
+    """
     tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
     return np.flatnonzero(triangle_quality(tri, np.sin(np.radians(min_angle_deg)), min_area) < 1.0)
 
@@ -335,8 +354,9 @@ def touching_faces(
     subset: np.ndarray | None = None,
     compiled: bool | None = None,
 ) -> np.ndarray:
-    """Indices of the faces that touch another face beyond the corners and edges they
-    share (crossings included; :mod:`scarlet.printing.checks.contacts`), what a strict mesh
+    """Indices of the faces that touch another face beyond the corners and edges they share.
+
+    Crossings are included (:mod:`scarlet.printing.checks.contacts`): what a strict mesh
     checker flags.
 
     The broad phase of :func:`self_intersections` with the boxes grown by ``tol``, and
@@ -355,8 +375,11 @@ def _flagged(
     compiled: bool | None,
     touch: bool,
 ) -> np.ndarray:
-    """The faces crossing (``touch``: touching) another: the compiled descent of the box
-    tree (of the subset alone when it is small), or the numpy reference."""
+    """The faces crossing (or touching) another.
+
+    The faces crossing (``touch``: touching) another: the compiled descent of the box
+    tree (of the subset alone when it is small), or the numpy reference.
+    """
     tri_index = np.asarray(faces, dtype=np.int64)
     tri = np.asarray(vertices, dtype=np.float64)[tri_index]
     is_query = np.zeros(len(tri), dtype=bool)

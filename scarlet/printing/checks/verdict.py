@@ -1,4 +1,6 @@
-"""The verdict on a print surface: what the checks find, why it is not printable, and
+"""The verdict on a print surface: what the checks find and why.
+
+The verdict on a print surface: what the checks find, why it is not printable, and
 what is worth a note.
 
 The surface is checked as the print STL stores it (float32 coordinates, equal positions

@@ -1,4 +1,6 @@
-"""The clean-up of the united print surface: slivers removed on local patches, tangles
+"""The clean-up of the united print surface.
+
+Slivers removed on local patches, tangles
 filled, until the surface is what a printer and a strict mesh checker accept.
 
 :func:`~scarlet.printing.cleanup.surface.print_surface` runs it: the sliver clean-up

@@ -31,7 +31,9 @@ from scarlet.printing.necks import UNIT_BALL
 
 
 def clusters(vertices: np.ndarray, faces: np.ndarray, reach: float) -> list[np.ndarray]:
-    """Groups of faces whose centroids lie within ``reach`` of another face of the group
+    """Groups of faces whose centroids lie within ``reach`` of each other (chained).
+
+    Groups of faces whose centroids lie within ``reach`` of another face of the group
     (chained).
 
     Parameters
@@ -63,8 +65,11 @@ def clusters(vertices: np.ndarray, faces: np.ndarray, reach: float) -> list[np.n
 def fill_solids(
     vertices: np.ndarray, faces: np.ndarray, reach: float, margin: float
 ) -> list[manifold3d.Manifold]:
-    """One fill per cluster of ``faces`` (:func:`clusters` within ``reach``): the convex
-    hull of the cluster's faces grown by ``margin`` (module doc)."""
+    """One convex fill per cluster of ``faces``.
+
+    One fill per cluster of ``faces`` (:func:`clusters` within ``reach``): the convex
+    hull of the cluster's faces grown by ``margin`` (module doc).
+    """
     points = np.asarray(vertices, dtype=np.float64)
     solids = []
     for group in clusters(points, faces, reach):  # a few dozen clusters per aggregate

@@ -34,9 +34,12 @@ from scarlet.printing.checks.mesh_checks import triangle_quality, vertex_faces
 
 @dataclass(frozen=True)
 class Flips:
-    """Independent edge flips: ``faces[face]`` and ``faces[neighbour]`` (sharing the
+    """Independent edge flips.
+
+    ``faces[face]`` and ``faces[neighbour]`` (sharing the
     flipped edge, keyed ``edge`` = min · n + max of its vertices) become ``new_face``
-    and ``new_neighbour``."""
+    and ``new_neighbour``.
+    """
 
     face: np.ndarray
     neighbour: np.ndarray
@@ -62,8 +65,11 @@ def _find(sorted_keys: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 def _directed_edges(faces: np.ndarray, n: np.int64) -> tuple[np.ndarray, np.ndarray]:
-    """Sorted keys (start · n + end) of the directed edges of ``faces`` (corner k to
-    k + 1 of each face), and the corner slot (3 · face + k) of each sorted key."""
+    """Sorted keys of the directed edges of ``faces`` and their corner slots.
+
+    Sorted keys (start · n + end) of the directed edges of ``faces`` (corner k to
+    k + 1 of each face), and the corner slot (3 · face + k) of each sorted key.
+    """
     directed = (faces * n + np.roll(faces, -1, axis=1)).reshape(-1)
     order = np.argsort(directed)
     return directed[order], order
@@ -72,9 +78,12 @@ def _directed_edges(faces: np.ndarray, n: np.int64) -> tuple[np.ndarray, np.ndar
 def _has_face(
     faces: np.ndarray, known: np.ndarray, order: np.ndarray, triangles: np.ndarray, n: np.int64
 ) -> np.ndarray:
-    """Mask of the ``triangles`` (T, 3) whose three vertices are those of a face (in
+    """Mask of the ``triangles`` whose three vertices are those of a face.
+
+    Mask of the ``triangles`` (T, 3) whose three vertices are those of a face (in
     either orientation): on a closed oriented surface that face holds the edge of the
-    first two corners one way or the other, with the third corner opposite it."""
+    first two corners one way or the other, with the third corner opposite it.
+    """
     a, b, c = triangles.T
     result = np.zeros(len(triangles), dtype=bool)
     for start, end in ((a, b), (b, a)):
@@ -85,9 +94,12 @@ def _has_face(
 
 
 def disjoint(owner: np.ndarray, vertex: np.ndarray, n_changes: int, n_vertices: int):
-    """Mask of the changes that keep all their vertices when each vertex goes to the
+    """Mask of a set of changes sharing no vertex.
+
+    Mask of the changes that keep all their vertices when each vertex goes to the
     lowest-numbered change using it (``owner[k]`` uses ``vertex[k]``): a set of changes
-    sharing no vertex."""
+    sharing no vertex.
+    """
     claim = np.full(n_vertices, n_changes, dtype=np.int64)
     np.minimum.at(claim, vertex, owner)
     lost = np.zeros(n_changes, dtype=bool)
@@ -105,12 +117,15 @@ def _proposals(
     editable_from: int,
     limits: tuple[float, float],
 ):
-    """Flips of edge k (corner k to k + 1) of each ``faces[face]`` that keep the surface a
+    """The flips of edge k of each ``faces[face]``, which of them are allowed, and their quality.
+
+    Flips of edge k (corner k to k + 1) of each ``faces[face]`` that keep the surface a
     2-manifold, fold nothing, move it by at most ``tolerance`` (module doc) and change
     no face before row ``editable_from``: the flips, a mask of the allowed ones, and the
     pair's quality before and after (the worse of its two triangles,
     :func:`~scarlet.printing.checks.mesh_checks.triangle_quality` with ``limits`` = (smallest
-    angle sine, smallest area))."""
+    angle sine, smallest area)).
+    """
     n = np.int64(len(vertices))
     a, b, c = faces[face, k], faces[face, (k + 1) % 3], faces[face, (k + 2) % 3]
     known, order = _directed_edges(faces, n)
@@ -135,9 +150,12 @@ def _proposals(
 
 
 def _graph(vertices: np.ndarray, quad, normals, tolerance: float) -> np.ndarray:
-    """Flips whose four triangles all face the old pair's mean normal "up" (both pairs
+    """Flips whose two pairs are graphs over one plane and move the surface little.
+
+    Flips whose four triangles all face the old pair's mean normal "up" (both pairs
     are graphs over one region of the plane normal to it) with a, b, c, d spread by at
-    most ``tolerance`` along it (the most the surface moves)."""
+    most ``tolerance`` along it (the most the surface moves).
+    """
     up = normals[0] + normals[1]
     with np.errstate(divide="ignore", invalid="ignore"):
         up /= np.linalg.norm(up, axis=1, keepdims=True)
@@ -149,11 +167,14 @@ def _graph(vertices: np.ndarray, quad, normals, tolerance: float) -> np.ndarray:
 
 
 def _hinge(vertices: np.ndarray, corners, normals, tolerance: float) -> np.ndarray:
-    """Flips of a cap: c lies within ``tolerance`` of the flipped edge ab, between a
+    """Flips of a cap.
+
+    The corner c lies within ``tolerance`` of the flipped edge ab, between a
     and b, and both new triangles face the way the neighbour (b, a, d) does. Every
     point of the new pair is then within that distance of the (convex) neighbour, and
     every point of the old pair within it of the new one: the surface moves no more,
-    even across a crease, where the two old triangles face different ways."""
+    even across a crease, where the two old triangles face different ways.
+    """
     a, b, c = (vertices[v] for v in corners)
     edge = b - a
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -191,10 +212,13 @@ def sliver_flips(
     editable_from: int = 0,
     limits: tuple[float, float] = (np.sin(np.radians(1.0)), 0.0),
 ) -> Flips:
-    """Independent flips of the longest edges of the triangles ``slivers`` that make the
+    """Independent flips of the longest edges of slivers that make the pair better.
+
+    Independent flips of the longest edges of the triangles ``slivers`` that make the
     pair better (see the module doc; ``limits``: the smallest angle sine and area of a
     triangle that is no sliver), leaving out the edges keyed in ``refused`` and the
-    faces before row ``editable_from``."""
+    faces before row ``editable_from``.
+    """
     tri = vertices[faces[slivers]]
     k = np.argmax(np.linalg.norm(np.roll(tri, -1, axis=1) - tri, axis=2), axis=1)
     flips, quad, ok, old, new = _proposals(
@@ -214,12 +238,15 @@ def unblocking_flips(
     editable_from: int = 0,
     limits: tuple[float, float] = (np.sin(np.radians(1.0)), 0.0),
 ) -> Flips:
-    """Independent flips that open blocked collapses: for each edge (u, w) of ``blocked``
+    """Independent flips that open blocked collapses.
+
+    For each edge (u, w) of ``blocked``
     whose ends have a third common neighbour x (the triangle u w x not being a face, the
     collapse would pinch the surface), a flip of edge ux or wx, so that x is no longer a
     common neighbour. Flips making a sliver (``limits``: the smallest angle sine and
     area of a triangle that is no sliver), or changing a face before row
-    ``editable_from``, are left out."""
+    ``editable_from``, are left out.
+    """
     n = np.int64(len(vertices))
     start = faces.reshape(-1)
     end = np.roll(faces, -1, axis=1).reshape(-1)
@@ -245,8 +272,11 @@ def unblocking_flips(
 
 @dataclass(frozen=True)
 class Removals:
-    """Independent removals of vertices of valence 3: the three faces ``faces[fan]``
-    (F, 3) around each are replaced by the one face ``new_face`` (F, 3) on its ring."""
+    """Independent removals of vertices of valence 3.
+
+    The three faces ``faces[fan]``
+    (F, 3) around each are replaced by the one face ``new_face`` (F, 3) on its ring.
+    """
 
     vertex: np.ndarray
     fan: np.ndarray
@@ -260,7 +290,9 @@ def valence3_removals(
     tolerance: float,
     refused: np.ndarray,
 ) -> Removals:
-    """Independent removals of the valence-3 vertices on or next to the triangles
+    """Independent removals of the valence-3 vertices on or next to slivers.
+
+    Independent removals of the valence-3 vertices on or next to the triangles
     ``slivers`` (a valence-3 vertex beside an edge blocks its collapse: the edge's ends
     would keep three common neighbours), leaving out the vertices in ``refused``.
 

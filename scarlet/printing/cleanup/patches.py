@@ -142,8 +142,11 @@ class Outside:
         self._tree = crossings.box_tree(self._low, self._high) if len(self._tri) else None
 
     def crossing(self, tri: np.ndarray, tol: float) -> np.ndarray:
-        """Mask of the triangles ``tri`` (Q, 3, 3) that cross an outside face by more
-        than ``tol`` (:func:`scarlet.printing.checks.crossings.crossing`)."""
+        """Mask of the triangles ``tri`` that cross an outside face.
+
+        Mask of the triangles ``tri`` (Q, 3, 3) that cross an outside face by more
+        than ``tol`` (:func:`scarlet.printing.checks.crossings.crossing`).
+        """
         bad = np.zeros(len(tri), dtype=bool)
         if self._tree is None:
             return bad

@@ -72,8 +72,11 @@ def _adjacency(faces: np.ndarray, n_vertices: int) -> csr_matrix:
 
 
 def _short_edges(vertices: np.ndarray, faces: np.ndarray, longest: float) -> np.ndarray:
-    """Every edge of ``faces`` no longer than ``longest``, both ways round, as (keep, move)
-    vertex pairs, shortest first."""
+    """Every edge of ``faces`` no longer than ``longest``, shortest first.
+
+    Every edge of ``faces`` no longer than ``longest``, both ways round, as (keep, move)
+    vertex pairs, shortest first.
+    """
     tri = vertices[faces]
     lengths = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2).reshape(-1)  # k -> k+1
     pairs = np.column_stack([faces.reshape(-1), np.roll(faces, -1, axis=1).reshape(-1)])
@@ -90,10 +93,13 @@ def _short_edges(vertices: np.ndarray, faces: np.ndarray, longest: float) -> np.
 def _moves_within(
     vertices: np.ndarray, faces: np.ndarray, pairs: np.ndarray, tolerance: float
 ) -> np.ndarray:
-    """Mask of the collapses (move pairs[:, 1] onto pairs[:, 0]) after which every face
+    """Mask of the collapses that keep every face's orientation and the surface close.
+
+    Mask of the collapses (move pairs[:, 1] onto pairs[:, 0]) after which every face
     left around the moved vertex keeps its orientation (positive normal dot product) and
     the moved vertex lies within ``tolerance`` of its plane (the surface moves by no
-    more)."""
+    more).
+    """
     incidence = mesh_checks.vertex_faces(faces, len(vertices))
     ring = incidence[pairs[:, 1]].tocoo()
     old = faces[ring.col]
@@ -125,9 +131,12 @@ def _collapses(
     refused: np.ndarray,
     movable: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Independent collapses (keep, move) of the short edges of ``slivers`` (module doc)
+    """Independent collapses of the short edges of slivers, and the blocked ones.
+
+    Independent collapses (keep, move) of the short edges of ``slivers`` (module doc)
     that move a ``movable`` vertex, and the short edges whose collapse the link condition
-    blocks."""
+    blocks.
+    """
     n = len(vertices)
     pairs = _short_edges(vertices, faces[slivers], LONGEST_COLLAPSE * tolerance)
     pairs = pairs[movable[pairs[:, 1]] & ~np.isin(pairs[:, 0] * n + pairs[:, 1], refused)]
@@ -149,8 +158,9 @@ def remove_slivers(
     tolerance: float,
     crossing_tol: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The closed mesh with its sliver triangles collapsed or flipped away (see the
-    module doc).
+    """The closed mesh with its sliver triangles collapsed or flipped away.
+
+    The method is in the module docstring.
 
     Parameters
     ----------
@@ -229,10 +239,12 @@ def _clean(
     crossings: _Crossings,
     enough: int,
 ) -> tuple[np.ndarray, bool]:
-    """Rounds of collapses, flips and removals on a patch (:mod:`scarlet.printing.cleanup.patches`)
-    that change only the faces after the first ``n_frozen`` and move only ``movable``
-    vertices, until no more than ``enough`` slivers are left (the patch can then be cut
-    smaller) or no change is left.
+    """Rounds of collapses, flips and removals on a patch.
+
+    The rounds (on a patch of :mod:`scarlet.printing.cleanup.patches`) change only the
+    faces after the first ``n_frozen`` and move only ``movable`` vertices, until no more
+    than ``enough`` slivers are left (the patch can then be cut smaller) or no change is
+    left.
 
     Returns
     -------
@@ -305,9 +317,12 @@ def _clean(
 
 
 class _Crossings:
-    """The crossing test of a patch's changed faces: against the patch's own faces
+    """The crossing test of a patch's changed faces.
+
+    Against the patch's own faces
     (:func:`scarlet.printing.checks.mesh_checks.self_intersections`) and against the faces outside
-    it (:class:`scarlet.printing.cleanup.patches.Outside`)."""
+    it (:class:`scarlet.printing.cleanup.patches.Outside`).
+    """
 
     def __init__(self, vertices: np.ndarray, tol: float, outside: patches.Outside) -> None:
         self.vertices, self.tol, self.outside = vertices, tol, outside
@@ -322,8 +337,11 @@ class _Crossings:
 def _collapse(
     faces: np.ndarray, pairs: np.ndarray, crossings: _Crossings
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Apply independent collapses (move pairs[:, 1] onto pairs[:, 0]) that make no
-    crossing; return the new faces and a mask of the collapses undone."""
+    """Apply independent collapses that make no crossing.
+
+    Apply independent collapses (move pairs[:, 1] onto pairs[:, 0]) that make no
+    crossing; return the new faces and a mask of the collapses undone.
+    """
     n_vertices = len(crossings.vertices)
     target = np.arange(n_vertices)
     collapse_of = np.full(n_vertices, -1)
@@ -341,10 +359,13 @@ def _apply_checked(
     owner: np.ndarray,
     crossings: _Crossings,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Apply changes (``faces[rows[k]]`` becomes ``new_rows[k]``, a row with two equal
+    """Apply changes to faces, undoing those that make a crossing.
+
+    Apply changes (``faces[rows[k]]`` becomes ``new_rows[k]``, a row with two equal
     corners is dropped, ``owner[k]`` is the change it belongs to), undoing those that
     make a crossing (up to :data:`_ATTEMPTS` checks); return the faces and a mask of
-    the changes undone."""
+    the changes undone.
+    """
     n_changes = int(owner.max()) + 1 if len(owner) else 0
     rejected = np.zeros(n_changes, dtype=bool)
     degenerate = (

@@ -61,7 +61,9 @@ class PrintSurface:
 def print_surface(
     vertices: np.ndarray, faces: np.ndarray, feature: float, fill: bool = True
 ) -> PrintSurface:
-    """Round to float32, fill small voids, remove slivers; then fill the tangles left
+    """Clean the print surface: round, fill voids, remove slivers, fill tangles.
+
+    Round to float32, fill small voids, remove slivers; then fill the tangles left
     (:mod:`scarlet.printing.cleanup.fills`) and clean again, up to
     :data:`~scarlet.printing.tolerances.FILL_ROUNDS` times (none without ``fill``: with
     ``bond = 0`` parts that touch stay unjoined, and a fill would join them).
