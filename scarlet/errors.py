@@ -24,9 +24,30 @@ class BackendError(ScarletError):
     """A collision backend is unknown or cannot be used."""
 
 
+class DamagedFileError(ScarletError):
+    """A file scarlet wrote is truncated, damaged or edited (its checksum does not match)."""
+
+
+class ScarletWarning(UserWarning):
+    """Something the user should know while the command goes on (e.g. a damaged run of
+    a sweep being built again); ``scarlet`` prints it as one line."""
+
+
 class ScarletDeprecationWarning(FutureWarning):
     """A config field or option the user gave has moved; it still works, for now.
 
     A :class:`FutureWarning`, so that Python shows it by default; ``scarlet`` prints it
     as one line, ``scarlet: warning: ...``.
     """
+
+
+class FileWriteError(ScarletError, OSError):
+    """A file could not be written: the disk is full, or its folder is read-only or
+    forbidden. The message names the file and, for a full disk, the space needed.
+
+    Also an :class:`OSError` (with its ``errno``), so code that tolerates failed writes
+    (the preprocessing cache) keeps doing so.
+    """
+
+    def __str__(self) -> str:
+        return str(self.strerror)

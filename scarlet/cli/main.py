@@ -24,7 +24,7 @@ from scarlet.cli.build import configure_build, run_build
 from scarlet.cli.evaluate import configure_evaluate, run_evaluate
 from scarlet.cli.export import configure_export, run_export
 from scarlet.cli.inspect_shape import configure_inspect, run_inspect
-from scarlet.errors import ScarletDeprecationWarning, ScarletError
+from scarlet.errors import ScarletDeprecationWarning, ScarletError, ScarletWarning
 
 #: Registered subcommands: name -> (configure parser, run). Other modules add theirs.
 Command = tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
@@ -118,8 +118,8 @@ def _discard_stdout() -> None:
 
 
 def _show_warning(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-    """Print a deprecation of ours as one line; any other warning as Python would."""
-    if issubclass(category, ScarletDeprecationWarning):
+    """Print a warning of ours as one line; any other warning as Python would."""
+    if issubclass(category, ScarletDeprecationWarning | ScarletWarning):
         print(f"scarlet: warning: {message}", file=sys.stderr)
     else:
         _PYTHON_SHOWWARNING(message, category, *args, **kwargs)
@@ -153,6 +153,10 @@ def _main(argv: Sequence[str] | None) -> int:
         return 128 + signal.SIGPIPE
     except ScarletError as exc:
         print(f"scarlet: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file the user named that the system refuses
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"scarlet: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("scarlet: interrupted (progress saved: rerun with --resume)", file=sys.stderr)
