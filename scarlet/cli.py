@@ -113,6 +113,7 @@ def _run_build(args: argparse.Namespace) -> int:
 
 def _summary_text(doc: dict[str, Any], out: Path) -> str:
     from scarlet.report_text import fractal_lines, length, phase_times, unit_of
+    from scarlet.settling.text import settling_lines, shape_line
 
     unit = unit_of(doc)
     lines = [
@@ -124,6 +125,8 @@ def _summary_text(doc: dict[str, Any], out: Path) -> str:
         f"  mass         {doc['mass']:.4g} kg",
         f"  coordination {doc['coordination_number']:.3f}",
         *fractal_lines(doc),
+        *shape_line(doc.get("shape"), unit),
+        *settling_lines(doc.get("settling")),
         f"  time         {doc['wall_time_s']:.1f} s in all: "
         + ", ".join(f"{phase} {seconds:.1f} s" for phase, seconds in phase_times(doc))
         + f" ({1e3 * doc['time_per_particle_s']:.1f} ms per particle placed)",
@@ -213,6 +216,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     from scarlet.evaluate import evaluate_folder
     from scarlet.output.folder_state import read_metrics
     from scarlet.report_text import length, unit_of, volume
+    from scarlet.settling.text import settling_lines, shape_line
 
     results = evaluate_folder(args.folder, args.envelope)
     if args.json:
@@ -226,6 +230,8 @@ def _run_evaluate(args: argparse.Namespace) -> int:
                 f"D_agg {length(metrics['size'], unit)}, "
                 f"density {metrics['density']:.4g} kg/m³"
             )
+            print("\n".join([*shape_line(metrics.get("shape"), unit),
+                             *settling_lines(metrics.get("settling"))]))  # fmt: skip
     return 0
 
 
@@ -339,6 +345,10 @@ COMMANDS: dict[str, tuple[str, Command]] = {
         (_configure_export, _run_export),
     ),
     "backends": ("list installed collision backends", (_configure_backends, _run_backends)),
+    "settle": (
+        "terminal settling velocity of a saved aggregate and of its print in a liquid",
+        _delegate("scarlet.settling.command", "configure_settle_parser", "run_settle_command"),
+    ),
     "config": (
         "the resolved config and where each value came from",
         _delegate("scarlet.config.report", "configure_config_parser", "run_config_command"),

@@ -20,6 +20,8 @@ from scarlet.json_files import read_json
 from scarlet.metrics import evaluate
 from scarlet.placements import Aggregate, ShapeSpec
 from scarlet.printing.export import export_facts
+from scarlet.settling.aggregate import with_settling
+from scarlet.settling.options import settling_config
 from scarlet.shapes.shape import Shape, load_shape
 
 
@@ -52,7 +54,8 @@ def evaluate_aggregate(
     """Metrics of one aggregate under each envelope (all available by default).
 
     ``config`` is a resolved config document: its backend tables give the options of
-    the backends whose envelopes are evaluated, its ``[material]`` the density.
+    the backends whose envelopes are evaluated, its ``[material]`` the density, its
+    ``[settling]`` the fluid of the settling velocity.
     """
     config = dict(config or {})
     material = config.get("material", {})
@@ -60,6 +63,7 @@ def evaluate_aggregate(
     unit = float(material.get("length_unit", 1e-6))
     options = {n: config[n] for n in available_backends() if isinstance(config.get(n), dict)}
     per_shape = shape_options.from_document(config)
+    settling = settling_config(config.get("settling", {}))
     results = {}
     for name in envelopes or envelope_names():
         points = EnvelopePoints(name, backend_options=options, cache_root=cache_root)
@@ -67,7 +71,7 @@ def evaluate_aggregate(
             shape_options.envelope_bodies(name, options, shapes, per_shape, cache_root)
         )
         metrics, _ = evaluate(aggregate, shapes, points, density, unit)
-        results[name] = metrics
+        results[name] = with_settling(metrics, settling, unit)
     return results
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from scarlet import progress
 from scarlet.envelope import EnvelopePoints, HullTracker
+from scarlet.errors import ScarletError
 from scarlet.placements import Aggregate, Placement, ShapeSpec
 from scarlet.shapes.shape import Shape
 
@@ -268,12 +269,19 @@ def summary(
             monomer_radius,
         )
     )
+    from scarlet.settling.aggregate import shape_descriptors
+
+    try:
+        out["shape"] = shape_descriptors(aggregate, shapes, growth.hull.points)
+    except ScarletError as exc:  # a flat envelope: no body to describe
+        out["shape"] = None
+        out["warnings"] = [f"no shape descriptors: {exc}"]
     if porosity < 0:
-        out["warnings"] = [
+        out.setdefault("warnings", []).append(
             f"the '{growth.envelope.name}' envelope encloses less than the particles' volume "
             f"(porosity {porosity:.3f}): the representation is too coarse for these shapes; "
             "use more spheres ([spheres] n_spheres) or envelope = 'mesh'"
-        ]
+        )
     return out
 
 

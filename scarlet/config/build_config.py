@@ -19,6 +19,7 @@ from scarlet.config.options import REQUIRED, Option, OptionTable
 from scarlet.errors import ConfigError, ShapeError
 from scarlet.placements import ShapeSpec
 from scarlet.printing.target import FDM_MIN_FEATURE_MM, RESIN_MIN_FEATURE_MM, PrintTarget
+from scarlet.settling.options import SETTLING, SettlingConfig, settling_config
 
 SIZE_KINDS = ("max_length", "equivalent_diameter")
 ORDERS = ("random", "sequential")
@@ -145,6 +146,7 @@ class BuildConfig:
     #: The preset the defaults came from (:mod:`scarlet.config.preset`), or None.
     preset: str | None = None
     print: PrintTarget = field(default_factory=PrintTarget)
+    settling: SettlingConfig = field(default_factory=SettlingConfig)
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], base_dir: str | Path = ".") -> BuildConfig:
@@ -206,10 +208,12 @@ class BuildConfig:
         material = _material_config(_section(doc, "material"))
         output = _output_config(_section(doc, "output"))
         target = print_target(_section(doc, "print"))
+        settling = settling_config(_section(doc, "settling"))
 
         backend_cls = get_backend(placement.backend)
         known_tables = {
-            "core", "coating", "sizes", "placement", "material", "output", "print", "preset"
+            "core", "coating", "sizes", "placement", "material", "output", "print", "preset",
+            "settling",
         }  # fmt: skip
         options: dict[str, dict[str, Any]] = {}
         for name in doc:
@@ -229,7 +233,7 @@ class BuildConfig:
                 f"or a backend name ({', '.join(installed)})"
             )
         config = cls(core, tuple(coating), sizes, placement, material, output, options, base,
-                     preset, target)  # fmt: skip
+                     preset, target, settling)  # fmt: skip
         config.shape_options()  # one shape, one set of per-shape options
         return config
 
@@ -260,6 +264,7 @@ class BuildConfig:
             "material": asdict(self.material),
             "output": asdict(self.output),
             "print": asdict(self.print),
+            "settling": {k: v for k, v in asdict(self.settling).items() if v is not None},
         }
         doc["sizes"]["values"] = list(self.sizes.values)
         if self.placement.direction is not None:
@@ -457,7 +462,7 @@ PRINT = OptionTable(
     rules=(_feature_below_size,),
 )  # fmt: skip
 #: Every config table, in documentation order.
-TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT, PRINT)
+TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT, PRINT, SETTLING)
 
 
 def _declared_fields(declared: OptionTable, table: Mapping[str, Any]) -> dict[str, Any]:

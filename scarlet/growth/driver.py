@@ -50,6 +50,7 @@ from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
 from scarlet.json_files import read_json
 from scarlet.metrics import GrowthMetrics, summary
 from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.settling.aggregate import with_settling
 from scarlet.shapes.shape import Shape, load_shape
 
 #: 2 since 0.3.0: uniform orientations come from scipy's ``Rotation.random``, which
@@ -372,6 +373,7 @@ class Grower:
         )
         if self.apex_note:
             metrics["apex_note"] = self.apex_note
+        with_settling(metrics, self.config.settling, self.config.material.length_unit)
         reports = {
             spec.label: {**_shape_facts(shape), **self.backend.describe(self.bodies[spec])}
             for spec, shape in self.shapes.items()

@@ -1,0 +1,177 @@
+"""``scarlet settle DIR --fluid NAME``: the aggregate in its fluid, its print in a column.
+
+For a saved output folder this prints the aggregate's terminal velocity in the fluid of
+its ``[settling]`` table (air by default), the predicted terminal velocity and Reynolds
+number of its print (``[print] size_mm`` and ``density``, or the flags) in the named
+liquid, and the print size at which the print would settle at the aggregate's Reynolds
+number — the size a settling-column experiment needs to test the model at the same
+flow regime.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scarlet.errors import ScarletError
+
+#: ``[settling]`` fields the command takes as flags, and how messages name them.
+_COLUMN_FLAGS = {
+    "fluid": "--fluid",
+    "temperature_K": "--temperature",
+    "pressure_Pa": "--pressure",
+    "density": "--fluid-density",
+    "viscosity": "--fluid-viscosity",
+    "law": "--law",
+}
+
+
+def configure_settle_parser(p: argparse.ArgumentParser) -> None:
+    """The flags of ``scarlet settle``."""
+    from scarlet.settling.drag import LAWS
+    from scarlet.settling.fluid import fluid_names
+
+    p.add_argument("folder", type=Path, help="a saved output folder")
+    p.add_argument(
+        "--fluid",
+        help=f"the settling column's fluid: {', '.join(fluid_names())} (default: water; "
+        "a label with --fluid-density and --fluid-viscosity)",
+    )  # fmt: skip
+    p.add_argument("--temperature", type=float, metavar="K", help="air temperature (K)")
+    p.add_argument("--pressure", type=float, metavar="PA", help="air pressure (Pa)")
+    p.add_argument("--fluid-density", type=float, metavar="KG_M3",
+                   help="the column fluid's density (with --fluid-viscosity)")  # fmt: skip
+    p.add_argument("--fluid-viscosity", type=float, metavar="PA_S",
+                   help="the column fluid's dynamic viscosity (with --fluid-density)")  # fmt: skip
+    p.add_argument("--law", choices=list(LAWS),
+                   help="drag law (default: the saved [settling] law)")  # fmt: skip
+    p.add_argument("--print-size", type=float, metavar="MM",
+                   help="longest side of the print (default: saved [print] size_mm)")  # fmt: skip
+    p.add_argument("--print-density", type=float, metavar="KG_M3",
+                   help="print material density (default: the saved [print] density)")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def settle_folder(
+    folder: str | Path,
+    column: dict[str, Any],
+    print_settings: dict[str, Any] | None = None,
+    column_labels: dict[str, str] | None = None,
+    print_labels: dict[str, str] | None = None,
+) -> dict[str, Any]:
+    """The aggregate's and its print's settling, as ``scarlet settle`` reports them.
+
+    Parameters
+    ----------
+    folder
+        A saved output folder (metrics.json with the mass, placements.json).
+    column
+        ``[settling]`` fields of the column's fluid (``fluid``, ``temperature_K``, …,
+        ``law``); the saved ``[settling]`` gives gravity and the default law.
+    print_settings
+        ``[print]`` fields overriding the saved ones (``size_mm``, ``density``).
+    column_labels, print_labels
+        How error messages name the fields given as flags.
+
+    Raises
+    ------
+    ScarletError
+        For a folder without metrics or mass, or a bad fluid or print field (naming it).
+    """
+    from scarlet.config.build_config import print_target
+    from scarlet.evaluate import load_saved
+    from scarlet.output.folder_state import read_metrics
+    from scarlet.settling.aggregate import (
+        body_density,
+        mesh_points,
+        print_settling,
+        require_mass,
+        settle_body,
+        shape_descriptors,
+    )
+    from scarlet.settling.descriptors import Descriptors, envelope_descriptors
+    from scarlet.settling.options import SETTLING, SettlingConfig, settling_config
+
+    base = Path(folder)
+    metrics = read_metrics(base)
+    if metrics is None:
+        raise ScarletError(f"{base}: no readable metrics.json (not a scarlet output folder)")
+    mass = require_mass(metrics, str(base / "metrics.json"))
+    aggregate, config, shapes = load_saved(base)
+    saved = settling_config(config.get("settling", {}))
+    law = column.get("law") or saved.law
+    air_settings = settling_config({**config.get("settling", {}), "law": law})
+    column_fields = {k: v for k, v in column.items() if v is not None}
+    column_settings = SettlingConfig(**SETTLING.resolve(
+        {"gravity": saved.gravity, **column_fields, "law": law}, labels=column_labels))  # fmt: skip
+    unit = float(config.get("material", {}).get("length_unit", 1e-6))
+
+    points = mesh_points(aggregate, shapes)
+    mesh_envelope = envelope_descriptors(points)
+    shape = metrics.get("shape") or shape_descriptors(aggregate, shapes, points)
+    volume_solid = float(metrics.get("volume_solid") or sum(
+        shapes[p.shape].volume * p.scale**3 for p in aggregate.placements))  # fmt: skip
+    porosity = float(metrics.get("porosity", 1.0 - volume_solid / mesh_envelope.volume))
+    solid_density = mass / (volume_solid * unit**3)
+    air = air_settings.medium()
+    body = Descriptors.from_dict(shape).scaled(unit)
+    in_air = settle_body(body, body_density(solid_density, porosity, air), air, air_settings)
+
+    target = print_target({**config.get("print", {}), **(print_settings or {})}, print_labels)
+    liquid = column_settings.medium()
+    extent = float(np.ptp(points, axis=0).max())
+    printed = print_settling(
+        mesh_envelope, extent, 1.0 - volume_solid / mesh_envelope.volume, target.density,
+        target.size_mm, liquid, column_settings, in_air["reynolds"],
+    )  # fmt: skip
+    return {
+        "folder": str(base),
+        "aggregate": {"shape": shape, "porosity": porosity, "settling": in_air},
+        "print": {
+            "size_mm": printed.size_mm,
+            "material_density": target.density,
+            "porosity": 1.0 - volume_solid / mesh_envelope.volume,
+            "settling": printed.settling.to_dict(),
+            "matching_size_mm": printed.matching_size_mm,
+        },
+    }
+
+
+def run_settle_command(args: argparse.Namespace) -> int:
+    """Run ``scarlet settle``."""
+    from scarlet.settling.text import print_size_line, settling_lines
+
+    custom = args.fluid_density is not None or args.fluid_viscosity is not None
+    column = {
+        "fluid": args.fluid or ("custom" if custom else "water"),
+        "temperature_K": args.temperature,
+        "pressure_Pa": args.pressure,
+        "density": args.fluid_density,
+        "viscosity": args.fluid_viscosity,
+        "law": args.law,
+    }
+    flags = (("size_mm", args.print_size), ("density", args.print_density))
+    print_settings = {key: value for key, value in flags if value is not None}
+    report = settle_folder(args.folder, column, print_settings, _COLUMN_FLAGS,
+                           {"size_mm": "--print-size", "density": "--print-density"})  # fmt: skip
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    printed = report["print"]
+    lines = [
+        f"{report['folder']}:",
+        *settling_lines(report["aggregate"]["settling"], "aggregate"),
+        f"  print of {printed['size_mm']:g} mm at {printed['material_density']:g} kg/m³:",
+        *settling_lines({**printed["settling"], "velocity_by_law": {}}, "print"),
+        print_size_line(
+            printed["matching_size_mm"],
+            report["aggregate"]["settling"]["reynolds"],
+            printed["settling"]["fluid"]["name"],
+        ),
+    ]
+    print("\n".join(lines))
+    return 0
