@@ -1,7 +1,8 @@
 """``scarlet fit``: which settings grow aggregates that agree with an observed one.
 
-Given a base build config, an observed aggregate (size, porosity and/or density with
-their uncertainties) and the settings to search (:mod:`scarlet.fit.spec`), the fit
+Given a base build config, an observed aggregate (size, porosity, density and/or
+settling velocity with their uncertainties) and the settings to search
+(:mod:`scarlet.fit.spec`), the fit
 
 1. builds the first setting once and, from its run time, says how long the whole fit
    will take;
@@ -9,7 +10,8 @@ their uncertainties) and the settings to search (:mod:`scarlet.fit.spec`), the f
    setting, on the sweep runner (all cores or a Dask cluster; pictures off);
 3. refines twice around the best settings, until ``budget`` builds are used;
 4. writes ``fit.csv`` (one row per tried setting, ranked by misfit), ``fit.png``
-   (porosity against size of every tried setting, with the observation's box) and
+   (porosity against size of every tried setting, with the observation's box, and the
+   settling velocity against size when it is observed) and
    ``best.toml`` (the best setting as a build config, ready for ``scarlet build``).
 
 For each observed quantity q with value o ± s, a setting whose n builds give mean m and
@@ -208,14 +210,18 @@ def fit_table(spec: FitSpec, ranked: Sequence[Scored]) -> str:
 
 def plot_fit(spec: FitSpec, ranked: Sequence[Scored], path: Path) -> None:
     """Porosity against size of every tried setting (mean ± 1 s.d.), the observation's
-    box (±1 s.d. of each observed quantity) and the best setting marked."""
+    box (±1 s.d. of each observed quantity) and the best setting marked; beside it the
+    settling velocity against size when the velocity is observed."""
     from matplotlib.patches import Rectangle
 
+    from scarlet.fit.settling_panel import VELOCITY, plot_settling_panel
     from scarlet.plotting.figure import new_figure, save_figure
 
-    fig = new_figure(6.4, 4.8)
-    ax = fig.add_subplot()
     observed = {q.name: q for q in spec.observed}
+    fig = new_figure(12.8 if VELOCITY in observed else 6.4, 4.8)
+    ax = fig.add_subplot(1, 2 if VELOCITY in observed else 1, 1)
+    if VELOCITY in observed:
+        plot_settling_panel(fig.add_subplot(1, 2, 2), observed, ranked, ranked[0])
     if "size" in observed and "porosity" in observed:
         s, p = observed["size"], observed["porosity"]
         box = Rectangle((s.value - s.sd, p.value - p.sd), 2 * s.sd, 2 * p.sd)

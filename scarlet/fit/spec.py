@@ -14,6 +14,8 @@
     porosity_sd = 0.04
     # density = 310.0               # kg/m³
     # density_sd = 50.0
+    # settling_velocity = 1.2       # m/s, in the base config's [settling] fluid (air)
+    # settling_velocity_sd = 0.2
 
     [search]                        # dotted config keys: a range, or a list of choices
     "placement.cone_aperture_deg" = { lo = 1.0, hi = 90.0 }
@@ -42,7 +44,12 @@ from scarlet.sweep.spec import SEED_KEY, lookup
 
 FIT_KEYS = ("base", "repetitions", "budget", "seed", "observed", "search", "set")
 #: Observed quantity -> the metrics.json number it is compared with.
-QUANTITIES = {"size": "size", "porosity": "porosity", "density": "density"}
+QUANTITIES = {
+    "size": "size",
+    "porosity": "porosity",
+    "density": "density",
+    "settling_velocity": "settling_velocity",
+}
 #: Share of the budget spent on the space-filling design; the rest refines.
 EXPLORE_SHARE = 0.6
 #: Refinement boxes: half-width as a fraction of each range, per refinement round.
@@ -116,7 +123,8 @@ def _number(table: Mapping[str, Any], key: str, where: str) -> float:
 
 def _observed(raw: Any, where: str) -> tuple[Observation, ...]:
     if not isinstance(raw, Mapping) or not raw:
-        raise ConfigError(f"{where}[observed] is missing: give size, porosity and/or density")
+        raise ConfigError(f"{where}[observed] is missing: give size, porosity, density "
+                          "and/or settling_velocity")  # fmt: skip
     names = set(QUANTITIES) | {f"{q}_sd" for q in QUANTITIES}
     unknown = sorted(set(raw) - names)
     if unknown:

@@ -100,11 +100,13 @@ def settling_metrics(
 def with_settling(
     metrics: dict[str, Any], settings: SettlingConfig, length_unit: float
 ) -> dict[str, Any]:
-    """``metrics`` with its ``settling`` block added (a warning instead where it fails)."""
+    """``metrics`` with its ``settling`` block and ``settling_velocity`` (m/s, the number
+    sweeps and fits read) added; a warning instead where it fails."""
     if metrics.get("shape") is None:
         return metrics
     try:
         metrics["settling"] = settling_metrics(metrics, settings, length_unit)
+        metrics["settling_velocity"] = metrics["settling"]["velocity"]
     except ScarletError as exc:
         metrics.setdefault("warnings", []).append(f"no settling velocity: {exc}")
     return metrics
