@@ -175,6 +175,9 @@ class RunRecord:
     overlap_volume, solid_volume
         Volume in which the placed meshes interpenetrate (NaN if not measured), and
         ΣV_int.
+    settling_velocity, settling_reynolds
+        Per envelope label: terminal velocity (m/s) and Reynolds number of the aggregate
+        in its ``[settling]`` fluid (air by default).
     repeat_difference
         Largest difference of any placement coordinate between two builds with the
         same seed (``None`` if not checked, ``inf`` if the particle counts differ).
@@ -198,6 +201,8 @@ class RunRecord:
     overlapping_pairs: int = 0
     overlap_volume: float = math.nan
     solid_volume: float = math.nan
+    settling_velocity: dict[str, float] = field(default_factory=dict)
+    settling_reynolds: dict[str, float] = field(default_factory=dict)
     repeat_difference: float | None = None
     grow_seconds: float = math.nan
     total_seconds: float = math.nan

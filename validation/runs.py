@@ -31,6 +31,7 @@ from scarlet.output.writing import history_csv, metrics_document
 from scarlet.placements import Aggregate
 from scarlet.printing.solids import overlap_volume
 from scarlet.runner import run_tasks
+from scarlet.settling.aggregate import with_settling
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet_validation.run_types import EnvelopeChoice, RunRecord, RunSpec
 
@@ -154,9 +155,13 @@ def run_one(spec: RunSpec) -> RunRecord:
                 metrics, history = evaluate(
                     aggregate, result.shapes, points, material.density, material.length_unit
                 )
+                with_settling(metrics, config.settling, material.length_unit)
             record.porosity[choice.label] = float(metrics["porosity"])
             record.volume_envelope[choice.label] = float(metrics["volume_envelope"])
             record.history[choice.label] = [float(row["porosity"]) for row in history]
+            if "settling" in metrics:
+                record.settling_velocity[choice.label] = float(metrics["settling"]["velocity"])
+                record.settling_reynolds[choice.label] = float(metrics["settling"]["reynolds"])
             if choice.name == "mesh":
                 record.size = float(metrics["size"])
                 record.solid_volume = float(metrics["volume_solid"])
