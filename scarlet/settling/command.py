@@ -128,6 +128,16 @@ def settle_folder(
         mesh_envelope, extent, 1.0 - volume_solid / mesh_envelope.volume, target.density,
         target.size_mm, liquid, column_settings, in_air["reynolds"],
     )  # fmt: skip
+    smallest = min(shapes[p.shape].feret * p.scale for p in aggregate.placements)
+    notes = []
+    if printed.matching_size_mm is not None:
+        finest = smallest * printed.matching_size_mm / extent
+        if finest < target.min_feature_mm:
+            notes.append(
+                f"at {printed.matching_size_mm:.3g} mm the smallest particle is "
+                f"{finest:.2g} mm, below [print] min_feature_mm = {target.min_feature_mm:g}: "
+                "a more viscous liquid needs a larger, printable size"
+            )
     return {
         "folder": str(base),
         "aggregate": {"shape": shape, "porosity": porosity, "settling": in_air},
@@ -137,6 +147,7 @@ def settle_folder(
             "porosity": 1.0 - volume_solid / mesh_envelope.volume,
             "settling": printed.settling.to_dict(),
             "matching_size_mm": printed.matching_size_mm,
+            "notes": notes,
         },
     }
 
@@ -172,6 +183,7 @@ def run_settle_command(args: argparse.Namespace) -> int:
             report["aggregate"]["settling"]["reynolds"],
             printed["settling"]["fluid"]["name"],
         ),
+        *(f"  note: {note}" for note in printed["notes"]),
     ]
     print("\n".join(lines))
     return 0

@@ -126,6 +126,8 @@ def test_scarlet_settle_reports_the_aggregate_the_print_and_the_matching_size(sm
     assert main(["settle", str(small_folder), "--fluid", "water"]) == 0
     text = capsys.readouterr().out
     assert "in air" in text and "in water" in text and "would settle in water" in text
+    # In water the matching print is millimetres: its particles are below a nozzle's width.
+    assert "below [print] min_feature_mm" in text
 
 
 def test_scarlet_settle_refuses_a_folder_without_mass_in_one_line(small_folder, tmp_path, capsys):
