@@ -209,6 +209,7 @@ def velocity_figure(points, path) -> None:
     ax.errorbar([size], [v], xerr=[size_sd], yerr=[v_sd], fmt="s", color="k", ms=6,
                 label="27Sk21 observed (implied)")  # fmt: skip
     ax.set_xscale("log")
+    ax.set_yscale("log")
     ax.set_xlabel("size D_agg (µm)")
     ax.set_ylabel("terminal velocity in air (m/s)")
     ax.legend(fontsize="small")
