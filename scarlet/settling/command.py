@@ -53,6 +53,9 @@ def configure_settle_parser(p: argparse.ArgumentParser) -> None:
                    help="longest side of the print (default: saved [print] size_mm)")  # fmt: skip
     p.add_argument("--print-density", type=float, metavar="KG_M3",
                    help="print material density (default: the saved [print] density)")  # fmt: skip
+    p.add_argument("--shadow", action="store_true",
+                   help="also sample the solid's mean projected area over orientations "
+                   "(rays; seconds per million triangles)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -62,6 +65,7 @@ def settle_folder(
     print_settings: dict[str, Any] | None = None,
     column_labels: dict[str, str] | None = None,
     print_labels: dict[str, str] | None = None,
+    shadow: bool = False,
 ) -> dict[str, Any]:
     """The aggregate's and its print's settling, as ``scarlet settle`` reports them.
 
@@ -76,6 +80,9 @@ def settle_folder(
         ``[print]`` fields overriding the saved ones (``size_mm``, ``density``).
     column_labels, print_labels
         How error messages name the fields given as flags.
+    shadow
+        Also sample the solid's (non-convex) mean projected area over orientations
+        (:func:`scarlet.settling.descriptors.mean_projected_area`).
 
     Raises
     ------
@@ -138,9 +145,16 @@ def settle_folder(
                 f"{finest:.2g} mm, below [print] min_feature_mm = {target.min_feature_mm:g}: "
                 "a more viscous liquid needs a larger, printable size"
             )
+    aggregate_block: dict[str, Any] = {"shape": shape, "porosity": porosity, "settling": in_air}
+    if shadow:
+        from scarlet.settling.descriptors import mean_projected_area
+        from scarlet.shapes.placed_meshes import placed_meshes
+
+        area, error = mean_projected_area(placed_meshes(aggregate, shapes))
+        aggregate_block["solid_projected_area"] = {"value": area, "uncertainty": error}
     return {
         "folder": str(base),
-        "aggregate": {"shape": shape, "porosity": porosity, "settling": in_air},
+        "aggregate": aggregate_block,
         "print": {
             "size_mm": printed.size_mm,
             "material_density": target.density,
@@ -154,7 +168,9 @@ def settle_folder(
 
 def run_settle_command(args: argparse.Namespace) -> int:
     """Run ``scarlet settle``."""
-    from scarlet.settling.text import print_size_line, settling_lines
+    from scarlet.output.folder_state import read_metrics
+    from scarlet.report_text import unit_of
+    from scarlet.settling.text import print_size_line, settling_lines, shadow_lines
 
     custom = args.fluid_density is not None or args.fluid_viscosity is not None
     column = {
@@ -168,7 +184,8 @@ def run_settle_command(args: argparse.Namespace) -> int:
     flags = (("size_mm", args.print_size), ("density", args.print_density))
     print_settings = {key: value for key, value in flags if value is not None}
     report = settle_folder(args.folder, column, print_settings, _COLUMN_FLAGS,
-                           {"size_mm": "--print-size", "density": "--print-density"})  # fmt: skip
+                           {"size_mm": "--print-size", "density": "--print-density"},
+                           shadow=args.shadow)  # fmt: skip
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -176,6 +193,7 @@ def run_settle_command(args: argparse.Namespace) -> int:
     lines = [
         f"{report['folder']}:",
         *settling_lines(report["aggregate"]["settling"], "aggregate"),
+        *shadow_lines(report["aggregate"], unit_of(read_metrics(args.folder) or {})),
         f"  print of {printed['size_mm']:g} mm at {printed['material_density']:g} kg/m³:",
         *settling_lines({**printed["settling"], "velocity_by_law": {}}, "print"),
         print_size_line(

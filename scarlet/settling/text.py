@@ -56,3 +56,15 @@ def print_size_line(size_mm: float | None, reynolds: float, fluid: str) -> str:
         f"  a print of {length(size_mm, 'mm')} would settle in {fluid} at the aggregate's "
         f"Re {reynolds:.3g}"
     )
+
+
+def shadow_lines(block: Mapping[str, Any], unit: str) -> list[str]:
+    """The solid's sampled mean projected area beside the envelope's (``--shadow``)."""
+    solid = block.get("solid_projected_area")
+    if not solid:
+        return []
+    envelope = block["shape"]["projected_area"]
+    return [
+        f"  {'shadow':<12} solid {solid['value']:.4g} ± {solid['uncertainty']:.2g}, envelope "
+        f"{envelope:.4g} {unit}² (mean projected areas; {solid['value'] / envelope:.3f} of it)"
+    ]

@@ -114,6 +114,7 @@ def test_scarlet_settle_reports_the_aggregate_the_print_and_the_matching_size(sm
     )
     printed = report["print"]
     assert printed["size_mm"] == 40.0
+    assert "solid_projected_area" not in report["aggregate"]  # only with --shadow
     assert printed["settling"]["fluid"]["name"] == "silicone-oil-100cSt"
     # At the matching size the print's Re is the aggregate's (checked by a second run).
     size = printed["matching_size_mm"]
@@ -123,8 +124,9 @@ def test_scarlet_settle_reports_the_aggregate_the_print_and_the_matching_size(sm
     assert again["print"]["settling"]["reynolds"] == pytest.approx(
         report["aggregate"]["settling"]["reynolds"], rel=1e-8
     )
-    assert main(["settle", str(small_folder), "--fluid", "water"]) == 0
+    assert main(["settle", str(small_folder), "--fluid", "water", "--shadow"]) == 0
     text = capsys.readouterr().out
+    assert "shadow" in text
     assert "in air" in text and "in water" in text and "would settle in water" in text
     # In water the matching print is millimetres: its particles are below a nozzle's width.
     assert "below [print] min_feature_mm" in text
