@@ -5,11 +5,11 @@ import math
 
 import pytest
 
-from scarlet.cli import main
+from scarlet.cli.main import main
 from scarlet.config.build_config import BuildConfig
 from scarlet.errors import ConfigError
-from scarlet.evaluate import evaluate_aggregate
 from scarlet.growth.driver import grow
+from scarlet.output.saved import evaluate_aggregate
 from scarlet.output.writing import build_to_folder
 from scarlet.settling.descriptors import Descriptors
 from scarlet.settling.ellipsoid import ellipsoid_descriptors

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from matplotlib.image import imread
 
-from scarlet.examples_files import examples_dir
+from scarlet.files.examples import examples_dir
 from scarlet.fit.search import run_fit
 from scarlet.settling.descriptors import Descriptors
 from scarlet.settling.fluid import air
