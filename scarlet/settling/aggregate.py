@@ -185,7 +185,7 @@ def require_mass(metrics: Mapping[str, Any], source: str) -> float:
     mass = metrics.get("mass")
     if not isinstance(mass, int | float) or not mass > 0:
         raise ScarletError(
-            f"{source}: no mass of the aggregate (metrics.json lacks 'mass'); rebuild it, "
-            "or run `scarlet evaluate` on the folder"
+            f"{source}: no mass of the aggregate ('mass' is missing): not the metrics of a "
+            "finished build; finish it with `scarlet build CONFIG --out DIR --resume`"
         )
     return float(mass)

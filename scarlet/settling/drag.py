@@ -24,15 +24,14 @@ constants, 18 % (Bagheri & Bonadonna) and 26 % (Ganser) below it at Re ≈ 100, 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from abc import ABC, abstractmethod
 from typing import ClassVar
 
 from scarlet.errors import ConfigError
 from scarlet.settling.descriptors import Descriptors
 
 
-@dataclass(frozen=True)
-class DragLaw:
+class DragLaw(ABC):
     """A drag law: C_D(Re) of a body with given descriptors and density ratio."""
 
     #: The name a config or a command gives (``[settling] law``).
@@ -40,13 +39,13 @@ class DragLaw:
     #: The publication.
     reference: ClassVar[str] = ""
 
+    @abstractmethod
     def coefficient(self, reynolds: float, body: Descriptors, density_ratio: float) -> float:
         """The drag coefficient C_D at ``reynolds`` (on d_eq and the area π·d_eq²/4)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def validity(self, reynolds: float, body: Descriptors, density_ratio: float) -> str | None:
         """Why the law does not hold at this point, or ``None`` where it does."""
-        raise NotImplementedError
 
 
 def _lis_ratio(body: Descriptors) -> float:
@@ -54,7 +53,6 @@ def _lis_ratio(body: Descriptors) -> float:
     return body.equivalent_diameter**3 / (body.length * body.width * body.thickness)
 
 
-@dataclass(frozen=True)
 class BagheriBonadonna(DragLaw):
     """Bagheri & Bonadonna (2016): non-spherical particles in all sub-critical regimes.
 
@@ -98,7 +96,6 @@ class BagheriBonadonna(DragLaw):
         return None
 
 
-@dataclass(frozen=True)
 class Ganser(DragLaw):
     """Ganser (1993): non-spherical particles through sphericity and projected area.
 
@@ -139,7 +136,6 @@ class Ganser(DragLaw):
         return None
 
 
-@dataclass(frozen=True)
 class StandardSphere(DragLaw):
     """The standard drag curve of a sphere of diameter d_eq (Clift, Grace & Weber 1978).
 
