@@ -12,12 +12,17 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from scarlet.errors import ScarletError
+from scarlet.placements import Aggregate, ShapeSpec
+from scarlet.printing.target import PrintTarget
+from scarlet.settling.options import SettlingConfig
+from scarlet.shapes.shape import Shape
 
 #: ``[settling]`` fields the command takes as flags, and how messages name them.
 _COLUMN_FLAGS = {
@@ -92,16 +97,8 @@ def settle_folder(
     from scarlet.config.build_config import print_target
     from scarlet.output.folder_state import read_metrics
     from scarlet.output.saved import load_saved
-    from scarlet.settling.aggregate import (
-        body_density,
-        mesh_points,
-        print_settling,
-        require_mass,
-        settle_body,
-        shape_descriptors,
-    )
-    from scarlet.settling.descriptors import Descriptors, envelope_descriptors
-    from scarlet.settling.options import SETTLING, SettlingConfig, settling_config
+    from scarlet.settling.aggregate import mesh_points, require_mass
+    from scarlet.settling.options import SETTLING, settling_config
 
     base = Path(folder)
     metrics = read_metrics(base)
@@ -109,33 +106,71 @@ def settle_folder(
         raise ScarletError(f"{base}: no readable metrics.json (not a scarlet output folder)")
     mass = require_mass(metrics, str(base / "metrics.json"))
     aggregate, config, shapes = load_saved(base)
-    saved = settling_config(config.get("settling", {}))
-    law = column.get("law") or saved.law
-    air_settings = settling_config({**config.get("settling", {}), "law": law})
-    column_fields = {k: v for k, v in column.items() if v is not None}
-    column_settings = SettlingConfig(**SETTLING.resolve(
-        {"gravity": saved.gravity, **column_fields, "law": law}, labels=column_labels))  # fmt: skip
+    saved = config.get("settling", {})
+    law = column.get("law") or settling_config(saved).law
+    own = settling_config({**saved, "law": law})
+    fields = {"gravity": own.gravity, **{k: v for k, v in column.items() if v is not None}}
+    in_column = SettlingConfig(**SETTLING.resolve({**fields, "law": law}, labels=column_labels))
+    target = print_target({**config.get("print", {}), **(print_settings or {})}, print_labels)
     unit = float(config.get("material", {}).get("length_unit", 1e-6))
-
     points = mesh_points(aggregate, shapes)
-    mesh_envelope = envelope_descriptors(points)
-    shape = metrics.get("shape") or shape_descriptors(aggregate, shapes, points)
     volume_solid = float(metrics.get("volume_solid") or sum(
         shapes[p.shape].volume * p.scale**3 for p in aggregate.placements))  # fmt: skip
-    porosity = float(metrics.get("porosity", 1.0 - volume_solid / mesh_envelope.volume))
-    solid_density = mass / (volume_solid * unit**3)
-    air = air_settings.medium()
-    body = Descriptors.from_dict(shape).scaled(unit)
-    in_air = settle_body(body, body_density(solid_density, porosity, air), air, air_settings)
+    in_air = _aggregate_block(metrics, mass, volume_solid, unit, own, aggregate, shapes, points)
+    if shadow:
+        from scarlet.settling.descriptors import mean_projected_area
+        from scarlet.shapes.placed_meshes import placed_meshes
 
-    target = print_target({**config.get("print", {}), **(print_settings or {})}, print_labels)
-    liquid = column_settings.medium()
-    extent = float(np.ptp(points, axis=0).max())
-    printed = print_settling(
-        mesh_envelope, extent, 1.0 - volume_solid / mesh_envelope.volume, target.density,
-        target.size_mm, liquid, column_settings, in_air["reynolds"],
-    )  # fmt: skip
+        area, error = mean_projected_area(placed_meshes(aggregate, shapes))
+        in_air["solid_projected_area"] = {"value": area, "uncertainty": error}
     smallest = min(shapes[p.shape].feret * p.scale for p in aggregate.placements)
+    printed = _print_block(points, volume_solid, smallest, target, in_column,
+                           in_air["settling"]["reynolds"])  # fmt: skip
+    return {"folder": str(base), "aggregate": in_air, "print": printed}
+
+
+def _aggregate_block(
+    metrics: Mapping[str, Any],
+    mass: float,
+    volume_solid: float,
+    unit: float,
+    settings: SettlingConfig,
+    aggregate: Aggregate,
+    shapes: Mapping[ShapeSpec, Shape],
+    points: np.ndarray,
+) -> dict[str, Any]:
+    """The aggregate in its own ``[settling]`` fluid: its envelope's descriptors (from the
+    metrics, or of the mesh envelope for a folder written before they existed)."""
+    from scarlet.settling.aggregate import body_density, settle_body, shape_descriptors
+    from scarlet.settling.descriptors import Descriptors
+
+    shape = metrics.get("shape") or shape_descriptors(aggregate, shapes, points)
+    porosity = float(metrics.get("porosity", 1.0 - volume_solid / shape["volume"]))
+    fluid = settings.medium()
+    density = body_density(mass / (volume_solid * unit**3), porosity, fluid)
+    body = Descriptors.from_dict(shape).scaled(unit)
+    return {"shape": shape, "porosity": porosity,
+            "settling": settle_body(body, density, fluid, settings)}  # fmt: skip
+
+
+def _print_block(
+    points: np.ndarray,
+    volume_solid: float,
+    smallest: float,
+    target: PrintTarget,
+    settings: SettlingConfig,
+    reynolds: float,
+) -> dict[str, Any]:
+    """The print (the mesh solid at ``target``'s size and density) in the column's fluid,
+    the size matching ``reynolds``, and a note when that size is too small to print."""
+    from scarlet.settling.aggregate import print_settling
+    from scarlet.settling.descriptors import envelope_descriptors
+
+    envelope = envelope_descriptors(points)
+    extent = float(np.ptp(points, axis=0).max())
+    porosity = 1.0 - volume_solid / envelope.volume
+    printed = print_settling(envelope, extent, porosity, target.density, target.size_mm,
+                             settings.medium(), settings, reynolds)  # fmt: skip
     notes = []
     if printed.matching_size_mm is not None:
         finest = smallest * printed.matching_size_mm / extent
@@ -145,24 +180,13 @@ def settle_folder(
                 f"{finest:.2g} mm, below [print] min_feature_mm = {target.min_feature_mm:g}: "
                 "a more viscous liquid needs a larger, printable size"
             )
-    aggregate_block: dict[str, Any] = {"shape": shape, "porosity": porosity, "settling": in_air}
-    if shadow:
-        from scarlet.settling.descriptors import mean_projected_area
-        from scarlet.shapes.placed_meshes import placed_meshes
-
-        area, error = mean_projected_area(placed_meshes(aggregate, shapes))
-        aggregate_block["solid_projected_area"] = {"value": area, "uncertainty": error}
     return {
-        "folder": str(base),
-        "aggregate": aggregate_block,
-        "print": {
-            "size_mm": printed.size_mm,
-            "material_density": target.density,
-            "porosity": 1.0 - volume_solid / mesh_envelope.volume,
-            "settling": printed.settling.to_dict(),
-            "matching_size_mm": printed.matching_size_mm,
-            "notes": notes,
-        },
+        "size_mm": printed.size_mm,
+        "material_density": target.density,
+        "porosity": porosity,
+        "settling": printed.settling.to_dict(),
+        "matching_size_mm": printed.matching_size_mm,
+        "notes": notes,
     }
 
 
