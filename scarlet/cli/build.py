@@ -79,6 +79,7 @@ def run_build(args: argparse.Namespace) -> int:
 
 def _summary_text(doc: dict[str, Any], out: Path) -> str:
     from scarlet.cli.report_text import fractal_lines, length, phase_times, unit_of
+    from scarlet.cli.settling_text import settling_lines, shape_line
 
     unit = unit_of(doc)
     lines = [
@@ -90,6 +91,8 @@ def _summary_text(doc: dict[str, Any], out: Path) -> str:
         f"  mass         {doc['mass']:.4g} kg",
         f"  coordination {doc['coordination_number']:.3f}",
         *fractal_lines(doc),
+        *shape_line(doc.get("shape"), unit),
+        *settling_lines(doc.get("settling")),
         f"  time         {doc['wall_time_s']:.1f} s in all: "
         + ", ".join(f"{phase} {seconds:.1f} s" for phase, seconds in phase_times(doc))
         + f" ({1e3 * doc['time_per_particle_s']:.1f} ms per particle placed)",

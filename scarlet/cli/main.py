@@ -55,6 +55,10 @@ COMMANDS: dict[str, tuple[str, Command]] = {
         (configure_export, run_export),
     ),
     "backends": ("list installed collision backends", (configure_backends, run_backends)),
+    "settle": (
+        "terminal settling velocity of a saved aggregate and of its print in a liquid",
+        _delegate("scarlet.cli.settle", "configure_settle_parser", "run_settle_command"),
+    ),
     "config": (
         "the resolved config and where each value came from",
         _delegate("scarlet.config.report", "configure_config_parser", "run_config_command"),
