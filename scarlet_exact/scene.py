@@ -14,7 +14,7 @@ motion and h = tolerance/2 the margin every step keeps.
    Before the smallest τ no part can come within h, so the search jumps there directly:
    a long approach costs no FCL call.
 3. *Certified steps.* Pairs are examined in increasing τ. FCL's GJK gives a distance d
-   and nearest points a (moving) and b (placed), hence n = (b − a)/|b − a|. The separation
+   and nearest points a (moving) and b (placed), hence n = (b − a)/‖b − a‖. The separation
    σ of the two convex parts along n — min over placed vertices of x·n minus max over
    moving vertices of x·n — is computed from the vertices, so it does not rely on GJK's
    accuracy: the slab of width σ separates the parts, and after moving by s it is still

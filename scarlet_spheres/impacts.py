@@ -2,7 +2,7 @@
 ranges of pairs, row-wise over arrays.
 
 For a moving sphere (centre c, radius r₁) and a fixed one (p, r₂) the time of impact
-along the unit direction d is the smallest t ≥ 0 with |c + t·d − p| = r₁ + r₂, a
+along the unit direction d is the smallest t ≥ 0 with ‖c + t·d − p‖ = r₁ + r₂, a
 quadratic (:func:`impact_times`). Every function here computes each row with the same
 element-wise operations whatever the batch, so a candidate's numbers are the same bits
 alone or among others (:mod:`scarlet_spheres.batched` relies on it).

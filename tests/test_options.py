@@ -1,4 +1,4 @@
-"""The declarative option system: checks, generated documentation, the README block."""
+"""The declarative option system: checks, generated documentation, the docs page block."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from scarlet.backend.registry import available_backends, get_backend
 from scarlet.cli import main
 from scarlet.config.build_config import TABLES, PlacementConfig
 from scarlet.config.options import REQUIRED, Option, OptionTable
-from scarlet.config.reference import BEGIN, END, config_reference, with_reference
+from scarlet.config.reference import BEGIN, END, PAGE, config_reference, with_reference
 from scarlet.errors import ConfigError
 from scarlet.shapes.builtin import builtin_names, builtin_parameters
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+CONFIG_PAGE = Path(__file__).resolve().parents[1] / PAGE
 
 TABLE = OptionTable(
     "[t]",
@@ -79,16 +79,16 @@ def test_every_builtin_shape_declares_its_parameters():
 def test_reference_covers_every_table_backend_and_shape():
     text = config_reference()
     for title in [t.title for t in TABLES] + [f"[{n}]" for n in available_backends()]:
-        assert f"#### `{title}`" in text
+        assert f"### `{title}`" in text
     for option in get_backend("spheres").option_table:
         assert f"| `{option.name}` |" in text
     assert "`shape 'menger'`" in text
 
 
-def test_readme_config_reference_is_up_to_date():
-    text = README.read_text(encoding="utf-8")
+def test_docs_config_reference_is_up_to_date():
+    text = CONFIG_PAGE.read_text(encoding="utf-8")
     assert BEGIN in text and END in text
-    assert with_reference(text) == text, "run: python -m scarlet.config.reference README.md"
+    assert with_reference(text) == text, f"run: python -m scarlet.config.reference {PAGE}"
 
 
 def test_backends_command_prints_what_each_option_means(capsys):

@@ -84,7 +84,7 @@ def ball_pair_hull_volume(r1: float, r2: float, distance: float) -> float:
     The hull is a truncated cone tangent to both balls, closed by the two balls' outer
     caps; with s = (r1 − r2)/d the sine of the cone's half-angle:
     V = π r1³ (2/3 + s − s³/3) + π r2³ (2/3 − s + s³/3) + (π/3)·d(1 − s²)·(1 − s²)·
-    (r1² + r1 r2 + r2²). Requires distance ≥ |r1 − r2| (neither ball inside the other).
+    (r1² + r1 r2 + r2²). Requires distance ≥ abs(r1 − r2) (neither ball inside the other).
     """
     if distance < abs(r1 - r2):
         raise ValueError("one ball lies inside the other: the hull is the larger ball")
@@ -236,7 +236,7 @@ class Assembly:
     aggregate
         The aggregate the backend produced (``None`` if a ball missed).
     contact_error
-        Largest |centre distance − 1| over the touching pairs of the arrangement, in
+        Largest abs(centre distance − 1) over the touching pairs of the arrangement, in
         units of the diameter (1).
     partners
         For each placed ball, the earlier balls the backend reported touching.

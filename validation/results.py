@@ -64,7 +64,7 @@ class Row:
     tolerance
         Bound on the error (``math.inf`` for a measurement without a claim).
     check
-        ``"abs"`` (|error| ≤ tolerance), ``"upper"`` (error ≤ tolerance, for quantities
+        ``"abs"`` (abs(error) ≤ tolerance), ``"upper"`` (error ≤ tolerance, for quantities
         that may only fall below the reference) or ``"lower"`` (error ≥ −tolerance).
     source
         Where the expected value comes from (shown in the report).

@@ -317,7 +317,7 @@ def markdown_reference(tables: Iterable[OptionTable]) -> str:
     """A Markdown reference of the given tables: one heading and one field table each."""
     blocks = []
     for table in tables:
-        lines = [f"#### `{table.title}`", ""]
+        lines = [f"### `{table.title}`", ""]
         if table.doc:
             lines += [table.doc, ""]
         if not table.options:

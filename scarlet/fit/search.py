@@ -14,7 +14,7 @@ their uncertainties) and the settings to search (:mod:`scarlet.fit.spec`), the f
 
 For each observed quantity q with value o ± s, a setting whose n builds give mean m and
 standard deviation σ has the misfit term (m − o)² / (s² + σ²/n); the misfit is the sum
-over the observed quantities, and the setting *agrees* when |m − o| ≤ √(s² + σ²/n) for
+over the observed quantities, and the setting *agrees* when abs(m − o) ≤ √(s² + σ²/n) for
 every quantity. The builds live in the sweep folder layout under ``--out``; running the
 same fit again skips finished builds, so an interrupted fit loses nothing.
 """

@@ -50,7 +50,7 @@ def feret_diameter(points: np.ndarray) -> float:
     Only the convex-hull vertices can realise the maximum, so callers should pass those.
     A farthest-point sweep gives a lower bound D₀. The points are then grouped into grid
     cells (about two per cell); two cells (centres c_A, c_B, radii r_A, r_B) can hold a
-    pair farther apart than D₀ only if |c_A − c_B| + r_A + r_B ≥ D₀, and only those cell
+    pair farther apart than D₀ only if ‖c_A − c_B‖ + r_A + r_B ≥ D₀, and only those cell
     pairs are searched, point pair by point pair (as matrix products, the best pair of
     each block re-measured directly). Nothing is sampled: the result is the exact maximum.
     """
