@@ -58,7 +58,10 @@ autosummary_imported_members = False
 # A package re-exporting names in __all__ (scarlet.grow, ...) documents them where they
 # are defined only, so that every name has one target.
 autodoc_default_options = {"members": True, "show-inheritance": True, "ignore-module-all": True}
-autodoc_typehints = "signature"
+# Type hints go into the parameter lists (beside the numpy-style descriptions), which keeps
+# the signatures short and readable.
+autodoc_typehints = "description"
+autodoc_typehints_description_target = "documented_params"
 # The docstrings are numpy style (Parameters / Returns / Raises sections).
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
