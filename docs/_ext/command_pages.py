@@ -1,15 +1,19 @@
 """One page per ``scarlet`` command, generated from the command's argument parser.
 
-Every subcommand of :func:`scarlet.cli.parser` gets ``commands/<name>.md``: a link to
-the guide page that explains it in prose, and its purpose, usage and options as the
-parser declares them (rendered by sphinx-argparse), so the reference
-cannot drift from the code. ``commands/index.md`` lists them. The folder is generated;
-nothing in it is edited by hand.
+Every subcommand of the ``scarlet`` command's argument parser (``parser()`` in the
+module of the ``scarlet`` console script, found through its entry point so that moving
+the CLI needs no change here) gets ``commands/<name>.md``: a link to the guide page that
+explains it in prose, and its purpose, usage and options as the parser declares them
+(rendered by sphinx-argparse), so the reference cannot drift from the code.
+``commands/index.md`` lists them. The folder is generated; nothing in it is edited by
+hand.
 """
 
 from __future__ import annotations
 
 import argparse
+from importlib import import_module
+from importlib.metadata import entry_points
 from pathlib import Path
 
 from generated_pages import hidden_toctree, remove_stale, write_if_changed
@@ -31,6 +35,12 @@ GUIDE_PAGES = {
 }
 
 
+def cli_module() -> str:
+    """The module of the ``scarlet`` console script; its ``parser()`` is the command's."""
+    (script,) = entry_points(group="console_scripts", name="scarlet")
+    return script.module
+
+
 def subcommands(top: argparse.ArgumentParser) -> dict[str, str]:
     """Name -> one-line help of every subcommand of ``top``, in the parser's order."""
     for action in top._actions:
@@ -39,15 +49,15 @@ def subcommands(top: argparse.ArgumentParser) -> dict[str, str]:
     return {}
 
 
-def command_page(name: str) -> str:
-    """The Markdown source of the page of ``scarlet <name>`` (its purpose is the parser's)."""
+def command_page(name: str, module: str) -> str:
+    """The page of ``scarlet <name>``, whose parser is ``parser()`` of ``module``."""
     lines = [f"# `scarlet {name}`", ""]
     if name in GUIDE_PAGES:
         target, title = GUIDE_PAGES[name]
         lines += [f"Explained in the guide: [{title}](../{target}).", ""]
     lines += [
         "```{argparse}",
-        ":module: scarlet.cli",
+        f":module: {module}",
         ":func: parser",
         ":prog: scarlet",
         f":path: {name}",
@@ -81,12 +91,11 @@ def index_page(commands: dict[str, str]) -> str:
 
 def write_command_pages(app: Sphinx) -> None:
     """Generate ``commands/`` in the source folder (connected to ``builder-inited``)."""
-    from scarlet.cli import parser
-
+    module = cli_module()
     folder = Path(app.srcdir) / "commands"
-    commands = subcommands(parser())
+    commands = subcommands(import_module(module).parser())
     for name in commands:
-        write_if_changed(folder / f"{name}.md", command_page(name))
+        write_if_changed(folder / f"{name}.md", command_page(name, module))
     write_if_changed(folder / "index.md", index_page(commands))
     remove_stale(folder, {f"{name}.md" for name in commands} | {"index.md"})
 
