@@ -2,7 +2,7 @@
 
 import sys
 
-from scarlet.cli import main
+from scarlet.cli.main import main
 
 if __name__ == "__main__":  # importing this module (e.g. to document it) runs nothing
     sys.exit(main())

@@ -19,9 +19,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from scarlet import atomic
 from scarlet.config.options import markdown_reference
 from scarlet.errors import ScarletError
+from scarlet.files import atomic
 
 #: The page that holds the block, relative to the repository root.
 PAGE = "docs/reference/config.md"
