@@ -30,7 +30,8 @@ class DamagedFileError(ScarletError):
 
 class ScarletWarning(UserWarning):
     """Something the user should know while the command goes on (e.g. a damaged run of
-    a sweep being built again); ``scarlet`` prints it as one line."""
+    a sweep being built again); ``scarlet`` prints it as one line.
+    """
 
 
 class ScarletDeprecationWarning(FutureWarning):

@@ -51,7 +51,8 @@ def spheroid_resistances(
 
 def random_orientation_velocity_ratio(axial: float, equatorial: float) -> float:
     """Mean Stokes settling velocity of the randomly oriented spheroid over that of the
-    sphere of the same volume (π·μ·d_eq·(1/K_∥ + 2/K_⊥))."""
+    sphere of the same volume (π·μ·d_eq·(1/K_∥ + 2/K_⊥)).
+    """
     along, across = spheroid_resistances(axial, equatorial)
     diameter = 2.0 * (axial * equatorial * equatorial) ** (1.0 / 3.0)
     return math.pi * diameter * (1.0 / along + 2.0 / across)

@@ -140,7 +140,8 @@ def _aggregate_block(
     points: np.ndarray,
 ) -> dict[str, Any]:
     """The aggregate in its own ``[settling]`` fluid: its envelope's descriptors (from the
-    metrics, or of the mesh envelope for a folder written before they existed)."""
+    metrics, or of the mesh envelope for a folder written before they existed).
+    """
     from scarlet.settling.aggregate import body_density, settle_body, shape_descriptors
     from scarlet.settling.descriptors import Descriptors
 
@@ -162,7 +163,8 @@ def _print_block(
     reynolds: float,
 ) -> dict[str, Any]:
     """The print (the mesh solid at ``target``'s size and density) in the column's fluid,
-    the size matching ``reynolds``, and a note when that size is too small to print."""
+    the size matching ``reynolds``, and a note when that size is too small to print.
+    """
     from scarlet.settling.aggregate import print_settling
     from scarlet.settling.descriptors import envelope_descriptors
 

@@ -229,7 +229,8 @@ def _scheduler_lost(client: Any, exc: BaseException) -> bool:
 @contextlib.contextmanager
 def _quiet_client() -> Iterator[None]:
     """Keep the Dask client's own error log (tracebacks of a lost connection) off the
-    user's terminal: :func:`run_tasks` reports that in one line."""
+    user's terminal: :func:`run_tasks` reports that in one line.
+    """
     logger = logging.getLogger("distributed.client")
     level = logger.level
     logger.setLevel(logging.CRITICAL)

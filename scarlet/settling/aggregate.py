@@ -101,7 +101,8 @@ def with_settling(
     metrics: dict[str, Any], settings: SettlingConfig, length_unit: float
 ) -> dict[str, Any]:
     """``metrics`` with its ``settling`` block and ``settling_velocity`` (m/s, the number
-    sweeps and fits read) added; a warning instead where it fails."""
+    sweeps and fits read) added; a warning instead where it fails.
+    """
     if metrics.get("shape") is None:
         return metrics
     try:

@@ -35,7 +35,8 @@ _LOG_RE_BRACKET = (-20.0, 9.0)
 
 def regime(reynolds: float) -> str:
     """The flow regime: ``Stokes`` (Re < 0.1), ``intermediate``, ``Newton`` (10³ ≤ Re < 3·10⁵)
-    or ``supercritical``."""
+    or ``supercritical``.
+    """
     if reynolds < STOKES_LIMIT:
         return "Stokes"
     if reynolds < NEWTON_LIMIT:
@@ -46,7 +47,7 @@ def regime(reynolds: float) -> str:
 
 
 def stokes_velocity(diameter: float, excess_density: float, fluid: Fluid, gravity: float) -> float:
-    """v = Δρ·g·d²/(18·μ): the analytic velocity of a sphere in creeping flow (m/s)."""
+    """V = Δρ·g·d²/(18·μ): the analytic velocity of a sphere in creeping flow (m/s)."""
     return excess_density * gravity * diameter**2 / (18.0 * fluid.viscosity)
 
 

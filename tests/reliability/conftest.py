@@ -1,6 +1,7 @@
 """Fixtures of the fault tests (see :mod:`tests.support.faults`) and the hypothesis
 profiles of the property tests (``SCARLET_HYPOTHESIS_PROFILE``: ``default`` or
-``thorough``)."""
+``thorough``).
+"""
 
 from __future__ import annotations
 

@@ -62,7 +62,8 @@ BASE = {
 @st.composite
 def documents(draw: st.DrawFn) -> dict:
     """Random tables laid over :data:`BASE` (or over nothing), sometimes replacing a
-    table with a value of another type, sometimes with a key of no table."""
+    table with a value of another type, sometimes with a key of no table.
+    """
     doc = {k: v if isinstance(v, dict) else list(v) for k, v in BASE.items()}
     if draw(st.integers(0, 3)) == 0:
         doc = {}

@@ -1,5 +1,6 @@
 """Truncated or damaged files (checkpoint, metrics.json, placements.json, a stored
-validation record, results.csv): found, refused or rebuilt with one line, never used."""
+validation record, results.csv): found, refused or rebuilt with one line, never used.
+"""
 
 from __future__ import annotations
 

@@ -1,7 +1,8 @@
 """Dask misbehaving: a worker SIGKILLed in the middle of a sweep, a validation run and a
 fit, and the scheduler lost. The job finishes with every run in its results exactly
 once (the same as an undisturbed run), or, without a scheduler, stops with one clear
-line and continues when the same command runs again."""
+line and continues when the same command runs again.
+"""
 
 from __future__ import annotations
 

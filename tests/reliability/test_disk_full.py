@@ -1,5 +1,6 @@
 """A full disk, a read-only folder: one clear line naming the file, every file already
-there still whole, and the same command continues once space is freed."""
+there still whole, and the same command continues once space is freed.
+"""
 
 from __future__ import annotations
 

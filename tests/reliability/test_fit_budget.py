@@ -1,6 +1,7 @@
 """A fit interrupted after some of its builds failed (a lost worker) continues with the
 settings it had planned (without the stored plan it would plan others, and find the
-refinement's finished build in their way): it never uses more builds than its budget."""
+refinement's finished build in their way): it never uses more builds than its budget.
+"""
 
 from __future__ import annotations
 

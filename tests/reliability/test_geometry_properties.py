@@ -44,7 +44,8 @@ def convex_meshes(draw: st.DrawFn) -> trimesh.Trimesh:
 @st.composite
 def star_meshes(draw: st.DrawFn) -> trimesh.Trimesh:
     """A non-convex star-shaped surface: icosphere vertices moved along their rays by up
-    to ±``bumps`` of the radius (the same faces, so it stays closed and embedded)."""
+    to ±``bumps`` of the radius (the same faces, so it stays closed and embedded).
+    """
     seed = draw(st.integers(0, 2**32 - 1))
     bumps = draw(st.floats(0.15, 0.45))
     axes = np.array(draw(st.lists(st.floats(0.4, 1.0), min_size=3, max_size=3)))

@@ -1,6 +1,7 @@
 """Two processes on one output folder: the second refuses at once, the first finishes
 alone, nothing is mixed. The first is frozen (SIGSTOP) while it holds the folder, so the
-test does not depend on timing."""
+test does not depend on timing.
+"""
 
 from __future__ import annotations
 
@@ -26,7 +27,8 @@ from tests.support.faults import small_build
 @contextlib.contextmanager
 def frozen_once(argv: list[str], ready: Path) -> Iterator[subprocess.Popen]:
     """Run ``scarlet ARGV`` in a process; yield it stopped (SIGSTOP) once ``ready``
-    exists; it is continued when the block ends, and always reaped."""
+    exists; it is continued when the block ends, and always reaped.
+    """
     proc = subprocess.Popen(
         [sys.executable, "-m", "scarlet", *argv],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,

@@ -1,2 +1,3 @@
 """Helpers the tests import: file locations, the exact backend's ray growth, Dask clusters and
-the fault tests' small builds, disks and killers."""
+the fault tests' small builds, disks and killers.
+"""

@@ -16,7 +16,8 @@ from pathlib import Path
 class ExternalCluster:
     """A ``dask scheduler`` and ``dask worker`` processes on 127.0.0.1, always stopped; a
     context manager. Each process is in a session of its own (a test may kill one, and
-    its children with it); their output goes to ``folder/dask.log``."""
+    its children with it); their output goes to ``folder/dask.log``.
+    """
 
     def __init__(self, folder: Path, n_workers: int = 2) -> None:
         self.folder, self.n_workers = folder, n_workers

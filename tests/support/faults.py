@@ -27,7 +27,8 @@ ELLIPSOID = {"shape": "ellipsoid", "axes": [3.0, 2.0, 1.5], "subdivisions": 3}
 def small_document(coating: dict[str, Any] = ELLIPSOID, stl: bool = False) -> dict[str, Any]:
     """A build of a fraction of a second: a sphere core of size 10, 30 small particles
     (sizes 2 to 4.5) of ``coating``, 10 spheres per shape, a checkpoint after every
-    particle, no pictures (an STL only with ``stl``)."""
+    particle, no pictures (an STL only with ``stl``).
+    """
     return {
         "core": {"shape": "sphere", "subdivisions": 3, "size": 10.0},
         "coating": [coating],
@@ -87,7 +88,8 @@ def local_workers() -> list[Any]:
 
 def kill_when(condition: Callable[[], bool], victims: Callable[[], list[Any]]) -> Thread:
     """Start a thread that SIGKILLs the first of ``victims()`` once ``condition()`` holds
-    (polled every 5 ms, for at most 120 s); its ``killed`` attribute is the pid."""
+    (polled every 5 ms, for at most 120 s); its ``killed`` attribute is the pid.
+    """
 
     def watch() -> None:
         deadline = time.monotonic() + 120
