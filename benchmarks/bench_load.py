@@ -54,8 +54,11 @@ def tree_rss(process: psutil.Process) -> int:
 
 
 class Sampler(threading.Thread):
-    """Samples ``roles()`` (role -> processes: the largest one's RSS counts) and the
-    sweep's progress (runs finished in ``out``) every ``interval`` s until stopped."""
+    """Samples memory and progress every ``interval`` s until stopped.
+
+    ``roles()`` gives role -> processes (the largest one's RSS counts); the progress is
+    the number of runs finished in ``out``.
+    """
 
     def __init__(
         self, roles: Callable[[], dict[str, list[psutil.Process]]], out: Path, interval=0.5
@@ -73,8 +76,10 @@ class Sampler(threading.Thread):
             self.samples.append((len(list(self.out.glob("runs/*/metrics.json"))), sizes))
 
     def summary(self, runs: int) -> dict[str, dict[str, float]]:
-        """Per role: peak RSS, the median RSS while the 10-30 % and the 70-90 % of the
-        runs were finishing (MB), and their ratio."""
+        """Per role: peak RSS and the median RSS at 10-30 % and 70-90 % (MB), their ratio.
+
+        The percentages are of the ``runs`` finished.
+        """
         out = {}
         for role in self.samples[-1][1]:
             series = [(done, s[role]) for done, s in self.samples if s.get(role)]

@@ -55,6 +55,10 @@ COMMANDS: dict[str, tuple[str, Command]] = {
         (configure_export, run_export),
     ),
     "backends": ("list installed collision backends", (configure_backends, run_backends)),
+    "settle": (
+        "terminal settling velocity of a saved aggregate and of its print in a liquid",
+        _delegate("scarlet.cli.settle", "configure_settle_parser", "run_settle_command"),
+    ),
     "config": (
         "the resolved config and where each value came from",
         _delegate("scarlet.config.report", "configure_config_parser", "run_config_command"),
@@ -107,9 +111,11 @@ def _terminate(signum: int, frame: object) -> None:
 
 
 def _discard_stdout() -> None:
-    """Point standard output at the null device after its reader has gone, so that
-    Python's flush at exit does not raise BrokenPipeError again (the recipe of the
-    Python documentation, "Note on SIGPIPE")."""
+    """Point standard output at the null device after its reader has gone.
+
+    Python's flush at exit then does not raise BrokenPipeError again (the recipe of the
+    Python documentation, "Note on SIGPIPE").
+    """
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, sys.stdout.fileno())
     os.close(devnull)

@@ -49,6 +49,7 @@ from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
 from scarlet.metrics.envelope import EnvelopePoints
 from scarlet.metrics.growth_metrics import GrowthMetrics, summary
 from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.settling.aggregate import with_settling
 from scarlet.shapes.shape import Shape, load_shape
 
 #: 2 since 0.3.0: uniform orientations come from scipy's ``Rotation.random``, which
@@ -79,7 +80,9 @@ class BuildResult:
 def entry_travel(
     start: np.ndarray, ray: np.ndarray, target: np.ndarray, radius: float
 ) -> np.ndarray | float:
-    """Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
+    """Travel along a path before it enters a ball, less a safety margin.
+
+    Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
     ``radius`` about ``target``, less a safety margin against round-off.
 
     Every point of the path before it is farther than ``radius`` from the target;
@@ -374,6 +377,7 @@ class Grower:
         )
         if self.apex_note:
             metrics["apex_note"] = self.apex_note
+        with_settling(metrics, self.config.settling, self.config.material.length_unit)
         reports = {
             spec.label: {**_shape_facts(shape), **self.backend.describe(self.bodies[spec])}
             for spec, shape in self.shapes.items()

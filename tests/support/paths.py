@@ -18,5 +18,3 @@ EXAMPLES = ROOT / "examples"
 SHAPES = EXAMPLES / "shapes"
 #: The tests' own data files.
 TEST_DATA = ROOT / "tests" / "data"
-#: The README (its generated blocks are checked against the code).
-README = ROOT / "README.md"
