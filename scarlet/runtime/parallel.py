@@ -199,7 +199,9 @@ def run_tasks(
             for i in todo
         }
         for future in as_completed(futures):
-            index = futures[future]
+            # Dropped once read: the scheduler and the worker then forget its result, so
+            # that a sweep of thousands of runs does not pile them up.
+            index = futures.pop(future)
             try:
                 result = future.result()
             except Exception as exc:  # the task was lost: its worker died, or the scheduler
