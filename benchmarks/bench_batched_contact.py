@@ -45,10 +45,11 @@ from scarlet.growth.driver import Grower, SelectionBound
 from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
 from scarlet.placements import Placement, ShapeSpec
 from scarlet.shapes.shape import load_shape
-from scarlet_spheres.backend import SphereBackend, SphereScene
+from scarlet_spheres.backend import SphereBackend
 from scarlet_spheres.body import SphereBody
 from scarlet_spheres.compiled import AVAILABLE
 from scarlet_spheres.impacts import impact_times
+from scarlet_spheres.scene import SphereScene
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 TOLERANCE = 1e-6
@@ -68,12 +69,12 @@ def one_at_a_time() -> Iterator[None]:
 @contextlib.contextmanager
 def pure_numpy() -> Iterator[None]:
     """The batched search without the compiled kernel."""
-    kernel = batched.first_impacts
-    batched.first_impacts = None
+    kernel = batched.compiled_kernel
+    batched.compiled_kernel = lambda: None
     try:
         yield
     finally:
-        batched.first_impacts = kernel
+        batched.compiled_kernel = kernel
 
 
 #: The tight example timed: our settings, 300 spheres per shape.

@@ -26,9 +26,10 @@ from figures import Figures
 from scarlet.growth.shooting import RayGrowth
 from scarlet.placements import ShapeSpec
 from scarlet.shapes.shape import load_shape
-from scarlet_spheres.backend import SphereBackend, SphereScene
+from scarlet_spheres.backend import SphereBackend
 from scarlet_spheres.body import moving_spheres
 from scarlet_spheres.contact import analytic_contact, stepping_contact
+from scarlet_spheres.scene import SphereScene
 
 CORE_SIZE = 100.0
 PARTICLE_SIZE = 10.0

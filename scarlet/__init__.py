@@ -14,17 +14,42 @@ Typical use::
 """
 
 from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING
+
+from scarlet.runtime.lazy import lazy_exports
 
 try:
     __version__ = version("scarlet-aggregates")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
-from scarlet.config.build_config import BuildConfig, load_config
-from scarlet.errors import ConfigError, ScarletError, ShapeError
-from scarlet.growth.driver import BuildResult, grow
-from scarlet.output.writing import build_to_folder, write_outputs
-from scarlet.placements import Aggregate, Placement, ShapeSpec
+if TYPE_CHECKING:  # the names below, for type checkers and editors
+    from scarlet.config.build_config import BuildConfig, load_config
+    from scarlet.errors import ConfigError, ScarletError, ShapeError
+    from scarlet.growth.driver import BuildResult, grow
+    from scarlet.output.writing import build_to_folder, write_outputs
+    from scarlet.placements import Aggregate, Placement, ShapeSpec
+
+#: Public name -> the module that defines it, imported on first use, so that
+#: ``import scarlet`` (and every command that needs only a part of it, such as
+#: ``scarlet --help``) does not pay for the geometry libraries.
+_EXPORTS = {
+    "Aggregate": "scarlet.placements",
+    "BuildConfig": "scarlet.config.build_config",
+    "BuildResult": "scarlet.growth.driver",
+    "ConfigError": "scarlet.errors",
+    "Placement": "scarlet.placements",
+    "ScarletError": "scarlet.errors",
+    "ShapeError": "scarlet.errors",
+    "ShapeSpec": "scarlet.placements",
+    "build_to_folder": "scarlet.output.writing",
+    "grow": "scarlet.growth.driver",
+    "load_config": "scarlet.config.build_config",
+    "write_outputs": "scarlet.output.writing",
+}
+
+
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)
 
 __all__ = [
     "Aggregate",

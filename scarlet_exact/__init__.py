@@ -7,6 +7,14 @@ exported by the engine's print export, one watertight, printable STL solid from 
 manifold3d union (:mod:`scarlet.printing`).
 """
 
-from scarlet_exact.backend import ExactBackend
+from typing import TYPE_CHECKING
+
+from scarlet.runtime.lazy import lazy_exports
+
+if TYPE_CHECKING:  # the name below, for type checkers and editors
+    from scarlet_exact.backend import ExactBackend
+
+#: Imported on first use, like the sphere backend's names.
+__getattr__, __dir__ = lazy_exports(globals(), {"ExactBackend": "scarlet_exact.backend"})
 
 __all__ = ["ExactBackend"]

@@ -10,17 +10,18 @@ print export, one watertight solid (:mod:`scarlet.printing`).
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from scarlet.backend.interface import Backend
 from scarlet.config.options import Option, OptionTable
 from scarlet.files.cache import ArrayCache
-from scarlet.shapes.shape import Shape
-from scarlet_exact.body import ExactBody
-from scarlet_exact.decompose import convex_parts
-from scarlet_exact.scene import ExactScene
 
-__all__ = ["ExactBackend", "ExactBody", "ExactScene"]
+if TYPE_CHECKING:
+    from scarlet.shapes.shape import Shape
+    from scarlet_exact.body import ExactBody
+    from scarlet_exact.scene import ExactScene
+
+__all__ = ["ExactBackend"]
 
 
 class ExactBackend(Backend):
@@ -56,6 +57,9 @@ class ExactBackend(Backend):
 
     def prepare(self, shape: Shape) -> ExactBody:
         """Decompose ``shape`` into convex parts (cached), or keep its mesh."""
+        from scarlet_exact.body import ExactBody
+        from scarlet_exact.decompose import convex_parts
+
         if self.options["decomposition"] == "none":
             return ExactBody(shape, None)
         parts = convex_parts(
@@ -69,6 +73,8 @@ class ExactBackend(Backend):
 
     def new_scene(self) -> ExactScene:
         """Return an empty scene."""
+        from scarlet_exact.scene import ExactScene
+
         return ExactScene()
 
     def describe(self, body: ExactBody) -> dict[str, Any]:

@@ -11,7 +11,22 @@ pair geometry (:mod:`scarlet_spheres.impacts`), grouped clusters
 backend itself, registered as ``spheres``, is :class:`scarlet_spheres.backend.SphereBackend`.
 """
 
-from scarlet_spheres.backend import SphereBackend, SphereScene
-from scarlet_spheres.body import SphereBody
+from typing import TYPE_CHECKING
+
+from scarlet.runtime.lazy import lazy_exports
+
+if TYPE_CHECKING:  # the names below, for type checkers and editors
+    from scarlet_spheres.backend import SphereBackend
+    from scarlet_spheres.body import SphereBody
+    from scarlet_spheres.scene import SphereScene
+
+#: Imported on first use: a module of this package (the backend's option declarations,
+#: read by every config) must not load the whole backend.
+_EXPORTS = {
+    "SphereBackend": "scarlet_spheres.backend",
+    "SphereBody": "scarlet_spheres.body",
+    "SphereScene": "scarlet_spheres.scene",
+}
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)
 
 __all__ = ["SphereBackend", "SphereBody", "SphereScene"]

@@ -1,5 +1,9 @@
 """The sphere-composite collision backend (``placement.backend = "spheres"``).
 
+This module declares the backend and its ``[spheres]`` options, and imports the
+packing, the contact search (:mod:`scarlet_spheres.scene`) and the export only when they
+run: every config reads the options, and must not pay for the geometry with them.
+
 Every shape is filled with non-overlapping spheres once (:mod:`scarlet_spheres.packing`,
 cached on disk) into a :class:`~scarlet_spheres.body.SphereBody`; contact between bodies
 is then contact between sphere sets (:mod:`scarlet_spheres.contact`), found by exact
@@ -16,103 +20,18 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from scarlet.backend.interface import (
-    Backend,
-    CandidateBound,
-    Contact,
-    ContactQuery,
-    Contacts,
-    Scene,
-)
+from scarlet.backend.interface import Backend
 from scarlet.config.options import Option, OptionTable
 from scarlet.errors import ConfigError
 from scarlet.files import atomic
 from scarlet.files.cache import ArrayCache
-from scarlet.shapes.placed_meshes import write_placed_meshes
-from scarlet_spheres.batched import batched_contacts
-from scarlet_spheres.body import SphereBody, moving_spheres, placed_spheres
-from scarlet_spheres.clusters import MovingSpheres, group_spheres
-from scarlet_spheres.contact import analytic_contact, stepping_contact
-from scarlet_spheres.packing import sphere_packing
-from scarlet_spheres.sphere_set import SphereSet
 
 if TYPE_CHECKING:
     from scarlet.placements import Aggregate, Placement, ShapeSpec
     from scarlet.printing.target import PrintTarget
     from scarlet.shapes.shape import Shape
-
-
-class SphereScene(Scene):
-    """Collision state of an aggregate of sphere composites.
-
-    Parameters
-    ----------
-    contact
-        ``"analytic"`` (exact time of impact) or ``"stepping"`` (the paper's search).
-    step, fine_step
-        δ and δ₂ of the stepping search, as fractions of the particle size.
-    """
-
-    def __init__(self, contact: str = "analytic", step: float = 0.05, fine_step: float = 5e-4):
-        self.contact = contact
-        self.step = step
-        self.fine_step = fine_step
-        self.spheres = SphereSet()
-
-    def __len__(self) -> int:
-        return len(self.spheres)
-
-    def add(self, body: SphereBody, placement: Placement) -> int:
-        """Fix ``body`` at ``placement``; return its scene index."""
-        return self.spheres.add(*placed_spheres(body, placement), body.group_starts)
-
-    def first_contact(self, query: ContactQuery, min_travel: float = 0.0) -> Contact | None:
-        """Translate the query's body from its start along its direction until it first
-        touches.
-
-        In ``"analytic"`` mode the final gap is in [0, ``tolerance``] (in practice a few
-        units of round-off). In ``"stepping"`` mode it is below the last outward step
-        (at most a few ``fine_step`` × size), the paper's resolution, and partners are the
-        bodies within the larger of that and ``tolerance``. ``min_travel``: see
-        :meth:`scarlet.backend.interface.Scene.first_contact` (used by the analytic mode).
-        """
-        body = query.body
-        moving = moving_spheres(body, query.scale, query.rotation, query.start, query.direction)
-        if self.contact == "analytic":
-            return analytic_contact(
-                self.spheres, moving, query.max_travel, query.tolerance, min_travel
-            )
-        size = body.shape.feret * query.scale
-        result = stepping_contact(
-            self.spheres,
-            moving,
-            query.max_travel,
-            query.tolerance,
-            size,
-            self.step,
-            self.fine_step,
-        )
-        return None if result is None else result.contact
-
-    def first_contacts(self, query: ContactQuery, bound: CandidateBound | None = None) -> Contacts:
-        """First contacts of a batch of candidates (see
-        :meth:`scarlet.backend.interface.Scene.first_contacts`): in ``"analytic"`` mode all
-        at once (:func:`scarlet_spheres.batched.batched_contacts`), the same contacts as
-        :meth:`first_contact` gives one by one; in ``"stepping"`` mode, and for a single
-        candidate (loose setups), one by one."""
-        if self.contact != "analytic" or len(query) == 1:
-            return super().first_contacts(query, bound)
-        return batched_contacts(self.spheres, query, bound)
-
-    def overlapping(
-        self, body: SphereBody, placement: Placement, tolerance: float
-    ) -> tuple[int, ...]:
-        """Scene indices of the bodies that ``body`` at ``placement`` penetrates by more
-        than ``tolerance`` (a sphere inside another counts)."""
-        centres, radii = placed_spheres(body, placement)
-        moving = MovingSpheres(centres, radii, body.group_starts, np.array([1.0, 0.0, 0.0]))
-        _, j, _ = self.spheres.close_pairs(moving, 0.0, -tolerance)
-        return tuple(int(i) for i in np.unique(self.spheres.owner[j]))
+    from scarlet_spheres.body import SphereBody
+    from scarlet_spheres.scene import SphereScene
 
 
 class SphereBackend(Backend):
@@ -178,6 +97,10 @@ class SphereBackend(Backend):
 
     def prepare(self, shape: Shape) -> SphereBody:
         """Pack ``shape`` with spheres (or load the cached packing)."""
+        from scarlet_spheres.body import SphereBody
+        from scarlet_spheres.clusters import group_spheres
+        from scarlet_spheres.packing import sphere_packing
+
         packing = sphere_packing(
             shape,
             n_spheres=self.options["n_spheres"],
@@ -201,6 +124,8 @@ class SphereBackend(Backend):
 
     def new_scene(self) -> SphereScene:
         """Return an empty scene using the configured contact mode."""
+        from scarlet_spheres.scene import SphereScene
+
         return SphereScene(self.options["contact"], self.options["step"], self.options["fine_step"])
 
     def envelope_points(self, body: SphereBody, placement: Placement) -> np.ndarray:
@@ -236,6 +161,9 @@ class SphereBackend(Backend):
         world coordinates, ``particle`` = 0 for the core and i for the i-th coating
         particle.
         """
+        from scarlet.shapes.placed_meshes import write_placed_meshes
+        from scarlet_spheres.body import placed_spheres
+
         budget = None if self.options["stl_full_resolution"] else self.options["stl_max_mb"] * 1e6
         shapes = {s: b.shape for s, b in bodies.items()}
         facts = write_placed_meshes(aggregate, shapes, Path(out_dir) / "aggregate.stl", budget)

@@ -37,12 +37,13 @@ Compiled (:mod:`scarlet_spheres.compiled`, when numba is installed)
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from scarlet.backend.interface import CandidateBound, ContactQuery, Contacts
+from scarlet.runtime.jit import AVAILABLE
 from scarlet_spheres.body import SphereBody, moving_spheres
-from scarlet_spheres.compiled import first_impacts
 from scarlet_spheres.contact import analytic_contact
 from scarlet_spheres.impacts import (
     dot_rows,
@@ -103,6 +104,16 @@ class _Pending:
         return out
 
 
+def compiled_kernel() -> Any:
+    """The compiled search (:func:`scarlet_spheres.compiled.first_impacts`), or ``None``
+    without numba. Its module, and numba with it, is imported on the first batch."""
+    if not AVAILABLE:
+        return None
+    from scarlet_spheres.compiled import first_impacts
+
+    return first_impacts
+
+
 def batched_contacts(
     spheres: SphereSet,
     query: ContactQuery,
@@ -146,7 +157,7 @@ def batched_contacts(
         directions=given / np.sqrt(dot_rows(given, given))[:, None],
     )
     if compiled is None:
-        compiled = first_impacts is not None
+        compiled = compiled_kernel() is not None
     if not compiled or len(spheres) == 0:
         search = _Search(spheres, query)
         search.run(bound)
@@ -180,6 +191,7 @@ def compiled_impacts(
     the caller's bound, given the exact travels so far, sets the travel under which a
     candidate of the block is stopped as soon as it has an impact there.
     """
+    first_impacts = compiled_kernel()
     if first_impacts is None:
         raise RuntimeError("the compiled kernel needs numba (pip install numba)")
     m = len(query)

@@ -9,6 +9,7 @@ from typing import Any
 from scarlet.backend.cli_flags import add_backend_flags, backend_flag_values
 from scarlet.cli.values import key_values
 from scarlet.errors import ScarletError
+from scarlet.runtime.clock import process_wall_time
 
 
 def _add_bond_flag(p: argparse.ArgumentParser) -> None:
@@ -73,12 +74,17 @@ def run_build(args: argparse.Namespace) -> int:
     config = load_config(None if args.demo else args.config, _build_overrides(args), args.preset)
     out = args.out or Path("scarlet-out")
     doc = build_to_folder(config, out, resume=args.resume, overwrite=args.overwrite)
-    print(_summary_text(doc, out))
+    print(_summary_text(doc, out, process_wall_time()))
     return 0
 
 
-def _summary_text(doc: dict[str, Any], out: Path) -> str:
+def _summary_text(doc: dict[str, Any], out: Path, elapsed: float) -> str:
+    """The summary of a build; ``elapsed``: the process's wall time so far, which the
+    time line reports in all (its start-up, the time before the build's phases, first)."""
     from scarlet.cli.report_text import fractal_lines, length, phase_times, unit_of
+
+    phases = list(phase_times(doc))
+    start_up = max(0.0, elapsed - sum(seconds for _, seconds in phases))
 
     unit = unit_of(doc)
     lines = [
@@ -90,8 +96,10 @@ def _summary_text(doc: dict[str, Any], out: Path) -> str:
         f"  mass         {doc['mass']:.4g} kg",
         f"  coordination {doc['coordination_number']:.3f}",
         *fractal_lines(doc),
-        f"  time         {doc['wall_time_s']:.1f} s in all: "
-        + ", ".join(f"{phase} {seconds:.1f} s" for phase, seconds in phase_times(doc))
+        f"  time         {elapsed:.1f} s in all: "
+        + ", ".join(
+            f"{phase} {seconds:.1f} s" for phase, seconds in [("start-up", start_up), *phases]
+        )
         + f" ({1e3 * doc['time_per_particle_s']:.1f} ms per particle placed)",
     ]
     printable = doc.get("printable")

@@ -82,8 +82,17 @@ COMMANDS: dict[str, tuple[str, Command]] = {
 }
 
 
-def parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``scarlet`` command."""
+def parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of the ``scarlet`` command.
+
+    Parameters
+    ----------
+    command
+        The subcommand about to run: only its options are declared, so that a command
+        imports only the modules it uses (``scarlet --help`` and ``scarlet config`` stay
+        quick); ``""`` declares none. ``None`` declares every subcommand's options (for
+        documentation).
+    """
     from scarlet import __version__
 
     top = argparse.ArgumentParser(
@@ -94,7 +103,8 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (help_text, (configure, run)) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        configure(p)
+        if command is None or name == command:
+            configure(p)
         p.set_defaults(run=run)
     return top
 
@@ -136,7 +146,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     from scarlet.runtime import progress
 
-    args = parser().parse_args(argv)
+    arguments = sys.argv[1:] if argv is None else list(argv)
+    # The top level takes no option with a value, so its first word is the subcommand.
+    command = next((word for word in arguments if not word.startswith("-")), "")
+    args = parser(command).parse_args(arguments)
     signal.signal(signal.SIGTERM, _terminate)
     # Sweeps and the validation report progress their own way (their builds run in
     # worker processes); the other long commands show a bar per phase on stderr.

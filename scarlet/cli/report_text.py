@@ -16,7 +16,7 @@ PHASES = ("preprocessing", "placement", "outputs", "pictures", "export")
 
 def unit_of(doc: Mapping[str, Any]) -> str:
     """The length unit of a ``metrics.json`` document (``"µm"``), or "mesh units"."""
-    from scarlet.plotting.figure import length_unit_label
+    from scarlet.config.units import length_unit_label
 
     metres = doc.get("config", {}).get("material", {}).get("length_unit")
     return length_unit_label(float(metres)) if metres else MESH_UNITS

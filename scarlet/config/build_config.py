@@ -41,8 +41,7 @@ def _shape_spec(table: Mapping[str, Any], section: str, base_dir: Path) -> Shape
         raise ConfigError(f"[{section}] shape: give a built-in shape name or a mesh file path")
     params = {k: v for k, v in table.items() if k not in SHAPE_TABLE_KEYS}
     from scarlet.shapes.builtin import is_builtin
-    from scarlet.shapes.reading import shape_file_stat
-    from scarlet.shapes.shape import shape_path
+    from scarlet.shapes.reading import shape_file_stat, shape_path
 
     if not is_builtin(name):
         path = shape_path(ShapeSpec.of(name), base_dir)

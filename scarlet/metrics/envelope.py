@@ -10,6 +10,7 @@ Two envelopes exist for every aggregate, whichever backend built it:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ from scipy.spatial import ConvexHull, QhullError
 from scarlet.backend.interface import Backend, Body
 from scarlet.errors import ConfigError
 from scarlet.placements import Placement, ShapeSpec
-from scarlet.runtime.jit import compiled
+from scarlet.runtime.jit import AVAILABLE, compiled
 from scarlet.shapes.shape import Shape
 
 
@@ -258,9 +259,9 @@ def beyond_masks(
         (P,) and (F,) boolean masks.
     """
     if jit is None:
-        jit = _beyond_kernel is not None
+        jit = AVAILABLE
     if jit:
-        return _beyond_kernel(
+        return _beyond_kernel()(
             np.ascontiguousarray(points, dtype=float),
             np.ascontiguousarray(planes, dtype=float),
             float(tolerance),
@@ -294,7 +295,10 @@ def _beyond_masks(
     return outside, seen
 
 
-_beyond_kernel = compiled(_beyond_masks)
+@functools.cache
+def _beyond_kernel() -> Any:
+    """:func:`_beyond_masks` compiled, on first use (numba is loaded then, not before)."""
+    return compiled(_beyond_masks)
 
 
 def _outward(points: np.ndarray, hull: ConvexHull) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 from matplotlib.figure import Figure
 
 from scarlet.errors import ScarletError
@@ -18,18 +17,6 @@ from scarlet.files import atomic
 
 DPI = 150
 """Resolution of every figure written by scarlet, in dots per inch."""
-
-
-def length_unit_label(metres_per_unit: float) -> str:
-    """Symbol of a length unit given in metres (``1e-6`` → ``"µm"``), for axis labels.
-
-    Units that are not a power of a thousand of the metre are written as a multiple of
-    the metre (``2.5e-5`` → ``"2.5e-05 m"``).
-    """
-    for symbol, metres in (("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9)):
-        if np.isclose(metres_per_unit, metres, rtol=1e-9, atol=0.0):
-            return symbol
-    return f"{metres_per_unit:g} m"
 
 
 def new_figure(width: float, height: float) -> Figure:

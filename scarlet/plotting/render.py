@@ -204,7 +204,7 @@ def plot_aggregate(
         (cell of one output pixel, enlarged until the budget is met).
     unit
         Length unit of the mesh coordinates, shown on the scale bar (e.g. ``"µm"``, see
-        :func:`~scarlet.plotting.figure.length_unit_label`).
+        :func:`~scarlet.config.units.length_unit_label`).
     views
         (elevation, azimuth) in degrees of each panel, matplotlib's 3-D convention
         (z up). The default shows the aggregate from two opposite sides.

@@ -51,10 +51,27 @@ feature f (mm; the fractions are in :mod:`scarlet.printing.tolerances`):
    :class:`~scarlet.printing.report.PrintReport`.
 """
 
-from scarlet.printing.export import aggregate_necks, export_print, export_printable
-from scarlet.printing.report import PrintReport
-from scarlet.printing.solids import overlap_volume
-from scarlet.printing.target import PrintTarget
+from typing import TYPE_CHECKING
+
+from scarlet.runtime.lazy import lazy_exports
+
+if TYPE_CHECKING:  # the names below, for type checkers and editors
+    from scarlet.printing.export import aggregate_necks, export_print, export_printable
+    from scarlet.printing.report import PrintReport
+    from scarlet.printing.solids import overlap_volume
+    from scarlet.printing.target import PrintTarget
+
+#: Public name -> its module, imported on first use: the config needs only the target,
+#: and must not load trimesh, manifold3d and the compiled checks with it.
+_EXPORTS = {
+    "PrintReport": "scarlet.printing.report",
+    "PrintTarget": "scarlet.printing.target",
+    "aggregate_necks": "scarlet.printing.export",
+    "export_print": "scarlet.printing.export",
+    "export_printable": "scarlet.printing.export",
+    "overlap_volume": "scarlet.printing.solids",
+}
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)
 
 __all__ = [
     "PrintReport",

@@ -26,13 +26,15 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import trimesh
 
 from scarlet.config.options import REQUIRED, Option, OptionTable
 from scarlet.errors import ConfigError
+
+if TYPE_CHECKING:
+    import trimesh
 
 DEFAULT_SUBDIVISIONS = 4
 MAX_SUBDIVISIONS = 7
@@ -43,6 +45,8 @@ COARSE_ASH_AXES = (158.0, 138.7, 116.4)
 
 def _ellipsoid_mesh(axes: tuple[float, float, float], subdivisions: int) -> trimesh.Trimesh:
     """Icosphere scaled by the semi-axes: L along x, I along y, S along z."""
+    import trimesh
+
     mesh = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
     vertices = np.asarray(mesh.vertices, dtype=float) * (0.5 * np.asarray(axes, dtype=float))
     return trimesh.Trimesh(vertices=vertices, faces=mesh.faces, process=False)
@@ -197,10 +201,14 @@ def _ellipsoid(params: Mapping[str, Any]) -> trimesh.Trimesh:
 
 
 def _cube(params: Mapping[str, Any]) -> trimesh.Trimesh:
+    import trimesh
+
     return trimesh.creation.box(extents=(1.0, 1.0, 1.0))
 
 
 def _menger(params: Mapping[str, Any]) -> trimesh.Trimesh:
+    import trimesh
+
     level = params["level"]
     vertices, faces = voxel_surface(menger_solid(level))
     return trimesh.Trimesh(vertices=vertices / 3.0**level - 0.5, faces=faces, process=False)

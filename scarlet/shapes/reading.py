@@ -1,6 +1,6 @@
-"""Read triangle meshes from files (STL, OBJ, PLY, OFF, GLB) into plain arrays.
+"""Shape files: resolve their paths and read triangle meshes (STL, OBJ, PLY, OFF, GLB).
 
-Reading is all this module does: every mesh of a multi-mesh file (an OBJ with several
+Reading is all it does with a file's content: every mesh of a multi-mesh file (an OBJ with several
 objects, a GLB scene) is moved to its scene position and concatenated; merging,
 cleaning and the closed-volume check are :mod:`scarlet.shapes.repair`'s job. Any failure of
 the parser becomes a :class:`~scarlet.errors.ShapeError` that names the file.
@@ -10,13 +10,24 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from scarlet.errors import ShapeError
 
+if TYPE_CHECKING:
+    from scarlet.placements import ShapeSpec
+
 MESH_FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".off": "off", ".glb": "glb"}
+
+
+def shape_path(spec: ShapeSpec, base_dir: Path | None = None) -> Path:
+    """The file a non-built-in ``spec`` names (relative paths resolved against base_dir)."""
+    path = Path(spec.name).expanduser()
+    if not path.is_absolute() and base_dir is not None:
+        path = Path(base_dir) / path
+    return path.resolve()
 
 
 def shape_file_stat(path: Path) -> os.stat_result:
@@ -64,6 +75,8 @@ def read_mesh_file(path: Path) -> tuple[np.ndarray, np.ndarray]:
         raise ShapeError(f"{path}: is not a file")
     if size == 0:
         raise ShapeError(f"{path}: the file is empty")
+    import trimesh  # here, not at the top: the config checks a shape file's existence only
+
     try:
         # NaN or infinite coordinates are reported by the mesh checks, not as warnings.
         with np.errstate(all="ignore"):

@@ -27,7 +27,7 @@ from scipy.spatial import ConvexHull
 from scarlet.errors import ConfigError, ShapeError
 from scarlet.placements import ShapeSpec
 from scarlet.shapes.builtin import builtin_mesh, builtin_names, is_builtin
-from scarlet.shapes.reading import read_mesh_file, shape_file_stat
+from scarlet.shapes.reading import read_mesh_file, shape_file_stat, shape_path
 from scarlet.shapes.repair import closed_mesh
 
 __all__ = [
@@ -244,14 +244,6 @@ def centred_shape(
 
 _LOADED: dict[tuple[Any, ...], Shape] = {}
 _LOADED_LOCK = threading.Lock()
-
-
-def shape_path(spec: ShapeSpec, base_dir: Path | None = None) -> Path:
-    """The file a non-built-in ``spec`` names (relative paths resolved against base_dir)."""
-    path = Path(spec.name).expanduser()
-    if not path.is_absolute() and base_dir is not None:
-        path = Path(base_dir) / path
-    return path.resolve()
 
 
 def load_shape(spec: ShapeSpec, base_dir: Path | None = None) -> Shape:

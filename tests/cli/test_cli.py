@@ -249,7 +249,10 @@ def test_printed_lengths_and_volumes_carry_their_units(tmp_path, l_shape_stl):
     out = tmp_path / "out"
     build = scarlet("build", str(config), "--out", str(out), "--no-progress")
     assert build.returncode == 0, build.stderr
-    assert re.search(r"time\s+[\d.]+ s in all: preprocessing [\d.]+ s, placement", build.stdout)
+    assert re.search(
+        r"time\s+[\d.]+ s in all: start-up [\d.]+ s, preprocessing [\d.]+ s, placement",
+        build.stdout,
+    )
     evaluate = scarlet("evaluate", str(out), "--envelope", "mesh")
     assert evaluate.returncode == 0, evaluate.stderr
     assert re.search(r"V_ext [\d.e+-]+ µm³, D_agg [\d.]+ µm, density [\d.]+ kg/m³", evaluate.stdout)

@@ -11,9 +11,10 @@ import trimesh
 from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
+from scarlet.config.units import length_unit_label
 from scarlet.errors import ScarletError
 from scarlet.placements import Aggregate, Placement, ShapeSpec
-from scarlet.plotting import charts, figure, raster, render
+from scarlet.plotting import charts, raster, render
 from scarlet.plotting import soup as soups
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet.shapes.shape import load_shape
@@ -409,7 +410,7 @@ def test_scale_bar_lengths_are_round():
 
 
 def test_length_unit_label():
-    assert figure.length_unit_label(1e-6) == "µm"
-    assert figure.length_unit_label(1e-3) == "mm"
-    assert figure.length_unit_label(1.0) == "m"
-    assert figure.length_unit_label(2.5e-5) == "2.5e-05 m"
+    assert length_unit_label(1e-6) == "µm"
+    assert length_unit_label(1e-3) == "mm"
+    assert length_unit_label(1.0) == "m"
+    assert length_unit_label(2.5e-5) == "2.5e-05 m"

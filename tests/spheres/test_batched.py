@@ -13,11 +13,11 @@ import scarlet_spheres.batched
 from scarlet.backend.interface import ContactQuery, Scene
 from scarlet.config.build_config import BuildConfig, load_config
 from scarlet.growth.driver import SelectionBound, grow
-from scarlet_spheres.backend import SphereScene
 from scarlet_spheres.batched import KERNEL_BLOCK, batched_contacts, compiled_impacts
 from scarlet_spheres.body import SphereBody, moving_spheres
 from scarlet_spheres.clusters import group_spheres
 from scarlet_spheres.contact import analytic_contact
+from scarlet_spheres.scene import SphereScene
 from scarlet_spheres.sphere_set import SphereSet
 from tests.support.paths import EXAMPLES
 
@@ -186,7 +186,7 @@ def _build_doc() -> dict:
 @pytest.mark.parametrize("compiled", MODES)
 def test_engine_places_exactly_as_the_one_by_one_loop(monkeypatch, compiled) -> None:
     if not compiled:
-        monkeypatch.setattr(scarlet_spheres.batched, "first_impacts", None)
+        monkeypatch.setattr(scarlet_spheres.batched, "compiled_kernel", lambda: None)
     batched = grow(BuildConfig.from_dict(_build_doc())).aggregate.to_json()
     monkeypatch.setattr(SphereScene, "first_contacts", Scene.first_contacts)
     looped = grow(BuildConfig.from_dict(_build_doc())).aggregate.to_json()

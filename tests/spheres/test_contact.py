@@ -15,12 +15,13 @@ from scarlet.backend.registry import get_backend
 from scarlet.errors import ConfigError
 from scarlet.placements import Aggregate, Placement, ShapeSpec
 from scarlet.shapes.shape import Shape, load_shape
-from scarlet_spheres.backend import SphereBackend, SphereScene
+from scarlet_spheres.backend import SphereBackend
 from scarlet_spheres.body import SphereBody
 from scarlet_spheres.clusters import MovingSpheres, group_spheres
 from scarlet_spheres.contact import analytic_contact, stepping_contact
 from scarlet_spheres.impacts import impact_times
 from scarlet_spheres.packing import SurfaceDistance
+from scarlet_spheres.scene import SphereScene
 from scarlet_spheres.sphere_set import SphereSet
 
 X = np.array([1.0, 0.0, 0.0])

@@ -1,0 +1,97 @@
+"""The scene of the sphere-composite backend: the aggregate's spheres and first contact.
+
+A :class:`SphereScene` holds the placed bodies' spheres
+(:class:`~scarlet_spheres.sphere_set.SphereSet`) and finds where a moving body first
+touches them: by exact time of impact
+(:mod:`scarlet_spheres.contact`, a whole cone of candidates at once through
+:mod:`scarlet_spheres.batched`) or by the paper's stepping search.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from scarlet.backend.interface import CandidateBound, Contact, ContactQuery, Contacts, Scene
+from scarlet_spheres.batched import batched_contacts
+from scarlet_spheres.body import SphereBody, moving_spheres, placed_spheres
+from scarlet_spheres.clusters import MovingSpheres
+from scarlet_spheres.contact import analytic_contact, stepping_contact
+from scarlet_spheres.sphere_set import SphereSet
+
+if TYPE_CHECKING:
+    from scarlet.placements import Placement
+
+
+class SphereScene(Scene):
+    """Collision state of an aggregate of sphere composites.
+
+    Parameters
+    ----------
+    contact
+        ``"analytic"`` (exact time of impact) or ``"stepping"`` (the paper's search).
+    step, fine_step
+        δ and δ₂ of the stepping search, as fractions of the particle size.
+    """
+
+    def __init__(self, contact: str = "analytic", step: float = 0.05, fine_step: float = 5e-4):
+        self.contact = contact
+        self.step = step
+        self.fine_step = fine_step
+        self.spheres = SphereSet()
+
+    def __len__(self) -> int:
+        return len(self.spheres)
+
+    def add(self, body: SphereBody, placement: Placement) -> int:
+        """Fix ``body`` at ``placement``; return its scene index."""
+        return self.spheres.add(*placed_spheres(body, placement), body.group_starts)
+
+    def first_contact(self, query: ContactQuery, min_travel: float = 0.0) -> Contact | None:
+        """Translate the query's body from its start along its direction until it first
+        touches.
+
+        In ``"analytic"`` mode the final gap is in [0, ``tolerance``] (in practice a few
+        units of round-off). In ``"stepping"`` mode it is below the last outward step
+        (at most a few ``fine_step`` × size), the paper's resolution, and partners are the
+        bodies within the larger of that and ``tolerance``. ``min_travel``: see
+        :meth:`scarlet.backend.interface.Scene.first_contact` (used by the analytic mode).
+        """
+        body = query.body
+        moving = moving_spheres(body, query.scale, query.rotation, query.start, query.direction)
+        if self.contact == "analytic":
+            return analytic_contact(
+                self.spheres, moving, query.max_travel, query.tolerance, min_travel
+            )
+        size = body.shape.feret * query.scale
+        result = stepping_contact(
+            self.spheres,
+            moving,
+            query.max_travel,
+            query.tolerance,
+            size,
+            self.step,
+            self.fine_step,
+        )
+        return None if result is None else result.contact
+
+    def first_contacts(self, query: ContactQuery, bound: CandidateBound | None = None) -> Contacts:
+        """First contacts of a batch of candidates (see
+        :meth:`scarlet.backend.interface.Scene.first_contacts`): in ``"analytic"`` mode all
+        at once (:func:`scarlet_spheres.batched.batched_contacts`), the same contacts as
+        :meth:`first_contact` gives one by one; in ``"stepping"`` mode, and for a single
+        candidate (loose setups), one by one."""
+        if self.contact != "analytic" or len(query) == 1:
+            return super().first_contacts(query, bound)
+        return batched_contacts(self.spheres, query, bound)
+
+    def overlapping(
+        self, body: SphereBody, placement: Placement, tolerance: float
+    ) -> tuple[int, ...]:
+        """Scene indices of the bodies that ``body`` at ``placement`` penetrates by more
+        than ``tolerance`` (a sphere inside another counts)."""
+        centres, radii = placed_spheres(body, placement)
+        moving = MovingSpheres(centres, radii, body.group_starts, np.array([1.0, 0.0, 0.0]))
+        _, j, _ = self.spheres.close_pairs(moving, 0.0, -tolerance)
+        return tuple(int(i) for i in np.unique(self.spheres.owner[j]))
