@@ -107,8 +107,11 @@ class _Pending:
 
 
 def compiled_kernel() -> Any:
-    """The compiled search (:func:`scarlet_spheres.compiled.first_impacts`), or ``None``
-    without numba. Its module, and numba with it, is imported on the first batch."""
+    """The compiled search (:func:`scarlet_spheres.compiled.first_impacts`), or ``None``.
+
+    ``None`` without numba. Its module, and numba with it, is imported on the first
+    batch.
+    """
     if not AVAILABLE:
         return None
     from scarlet_spheres.compiled import first_impacts

@@ -79,8 +79,11 @@ def run_build(args: argparse.Namespace) -> int:
 
 
 def _summary_text(doc: dict[str, Any], out: Path, elapsed: float) -> str:
-    """The summary of a build; ``elapsed``: the process's wall time so far, which the
-    time line reports in all (its start-up, the time before the build's phases, first)."""
+    """The summary of a build.
+
+    ``elapsed`` is the process's wall time so far, which the time line reports in all
+    (its start-up, the time before the build's phases, first).
+    """
     from scarlet.cli.report_text import fractal_lines, length, phase_times, unit_of
     from scarlet.cli.settling_text import settling_lines, shape_line
 

@@ -1,6 +1,7 @@
 """A command pays only for what it uses: which libraries each command loads, the CLI's
 import time as a ratio to a bare Python start, and the summary's total as the process's
-wall time."""
+wall time.
+"""
 
 from __future__ import annotations
 
@@ -72,7 +73,8 @@ def test_a_build_without_pictures_loads_neither_matplotlib_nor_numba(tmp_path) -
 
 def _cpu_seconds(command: list[str], repeats: int = 5) -> float:
     """Least CPU time (user + system) of ``command`` over ``repeats`` runs: CPU time,
-    unlike wall time, hardly changes when other processes load the machine."""
+    unlike wall time, hardly changes when other processes load the machine.
+    """
     best = float("inf")
     for _ in range(repeats):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
