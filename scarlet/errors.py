@@ -29,8 +29,10 @@ class DamagedFileError(ScarletError):
 
 
 class ScarletWarning(UserWarning):
-    """Something the user should know while the command goes on (e.g. a damaged run of
-    a sweep being built again); ``scarlet`` prints it as one line.
+    """Something the user should know while the command goes on.
+
+    For example a damaged run of a sweep being built again; ``scarlet`` prints it as one
+    line.
     """
 
 
@@ -43,8 +45,9 @@ class ScarletDeprecationWarning(FutureWarning):
 
 
 class FileWriteError(ScarletError, OSError):
-    """A file could not be written: the disk is full, or its folder is read-only or
-    forbidden. The message names the file and, for a full disk, the space needed.
+    """A file could not be written: the disk is full, or its folder is read-only or forbidden.
+
+    The message names the file and, for a full disk, the space needed.
 
     Also an :class:`OSError` (with its ``errno``), so code that tolerates failed writes
     (the preprocessing cache) keeps doing so.

@@ -1,5 +1,6 @@
-"""The JSON files scarlet writes and reads back (placements, checkpoints, metrics, run
-records), checksummed so that damage is found.
+"""The JSON files scarlet writes and reads back, checksummed so that damage is found.
+
+They are the placements, checkpoints, metrics and run records.
 
 :func:`write_checked_json` writes a document with one more top-level entry,
 ``"checksum": "sha256:…"``, the SHA-256 of the document's canonical JSON text (sorted

@@ -228,8 +228,10 @@ def _scheduler_lost(client: Any, exc: BaseException) -> bool:
 
 @contextlib.contextmanager
 def _quiet_client() -> Iterator[None]:
-    """Keep the Dask client's own error log (tracebacks of a lost connection) off the
-    user's terminal: :func:`run_tasks` reports that in one line.
+    """Keep the Dask client's own error log off the user's terminal.
+
+    The log holds the tracebacks of a lost connection; :func:`run_tasks` reports that in
+    one line.
     """
     logger = logging.getLogger("distributed.client")
     level = logger.level
