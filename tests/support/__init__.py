@@ -1,3 +1,1 @@
-"""Helpers the tests import: file locations, the exact backend's ray growth, Dask clusters and
-the fault tests' small builds, disks and killers.
-"""
+"""Helpers the tests import: file locations, exact-backend growth, a dask cluster, faults."""
