@@ -402,7 +402,7 @@ PLACEMENT = OptionTable(
                   "porosity envelope: 'auto', 'mesh' or a backend name"),
         _declared(PlacementConfig, "max_attempts", int, "cones tried before giving up", low=1),
     ),
-    "The placement algorithm (SPEC §3).",
+    "The placement algorithm (specification §3).",
 )  # fmt: skip
 MATERIAL = OptionTable(
     "[material]",
