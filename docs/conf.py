@@ -72,7 +72,8 @@ napoleon_use_rtype = False
 
 html_theme = "furo"
 html_title = f"scarlet {release}"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["gallery.css"]
 
 
 def remove_stale_api_pages(app: Sphinx) -> None:

@@ -152,21 +152,22 @@ def index_page(entries: list[tuple[str, str, dict[str, Any]]]) -> str:
         "",
     ]
     total = 0.0
-    for name, config_text, doc in entries:
+    lines += ["::::{container} gallery-grid", ""]
+    for name, _, doc in entries:
         total += doc["wall_time_s"]
         lines += [
-            f"## [`{name}.toml`]({name}.md)",
-            "",
+            ":::{container} gallery-card",
             "```{image} " + f"images/{name}-aggregate.png",
-            ":width: 60%",
             f":alt: the aggregate grown by {name}.toml",
             f":target: {name}.html",
             "```",
             "",
-            f"{doc['n_particles']} particles, `{doc['backend']}` backend, porosity "
-            f"{_number(doc['porosity'])}. {description(config_text)}",
+            f"[`{name}.toml`]({name}.md): {doc['n_particles']} particles, "
+            f"`{doc['backend']}` backend, porosity {_number(doc['porosity'])}",
+            ":::",
             "",
         ]
+    lines += ["::::", ""]
     lines += [
         f"All {len(entries)} examples together took {total:.0f} s to grow and picture.",
         "",
