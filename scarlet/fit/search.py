@@ -1,7 +1,8 @@
 """``scarlet fit``: which settings grow aggregates that agree with an observed one.
 
-Given a base build config, an observed aggregate (size, porosity and/or density with
-their uncertainties) and the settings to search (:mod:`scarlet.fit.spec`), the fit
+Given a base build config, an observed aggregate (size, porosity, density and/or
+settling velocity with their uncertainties) and the settings to search
+(:mod:`scarlet.fit.spec`), the fit
 
 1. builds the first setting once and, from its run time, says how long the whole fit
    will take;
@@ -9,8 +10,14 @@ their uncertainties) and the settings to search (:mod:`scarlet.fit.spec`), the f
    setting, on the sweep runner (all cores or a Dask cluster; pictures off);
 3. refines twice around the best settings, until ``budget`` builds are used;
 4. writes ``fit.csv`` (one row per tried setting, ranked by misfit), ``fit.png``
-   (porosity against size of every tried setting, with the observation's box) and
+   (porosity against size of every tried setting, with the observation's box, and the
+   settling velocity against size when it is observed) and
    ``best.toml`` (the best setting as a build config, ready for ``scarlet build``).
+
+The settings of every round are stored in ``fit.json`` before its builds start, so a
+fit that is interrupted (or whose builds were retried after a lost worker) continues
+with the same settings: it never tries more than ``budget`` builds, and what it found is
+what an uninterrupted fit finds.
 
 For each observed quantity q with value o ± s, a setting whose n builds give mean m and
 standard deviation σ has the misfit term (m − o)² / (s² + σ²/n); the misfit is the sum
@@ -24,6 +31,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import json
 import math
 import os
 import sys
@@ -37,14 +45,18 @@ import numpy as np
 from scarlet.config.build_config import BuildConfig, apply_overrides
 from scarlet.errors import ScarletError
 from scarlet.files import atomic
+from scarlet.files.json_read import read_json, write_checked_json
 from scarlet.files.toml_write import dumps
 from scarlet.fit.spec import QUANTITIES, FitSpec, Observation, design, load_fit, refine
+from scarlet.output.lock import folder_lock
 from scarlet.sweep.driver import run_sweep
 from scarlet.sweep.spec import SEED_KEY, SweepSpec
 
 FIT_TABLE = "fit.csv"
 FIT_PICTURE = "fit.png"
 BEST_CONFIG = "best.toml"
+#: The settings of the design and of each refinement round, stored before they run.
+PLAN_FILE = "fit.json"
 #: Refinement rounds after the space-filling design.
 REFINE_ROUNDS = 2
 
@@ -150,8 +162,45 @@ def run_fit(
     """
     spec = fit if isinstance(fit, FitSpec) else load_fit(fit)
     out = Path(out_dir).resolve()
+    with folder_lock(out, "fit"):
+        return _run_fit(spec, out, scheduler, n_workers, progress, cache_root)
+
+
+def _load_plan(out: Path, points: Sequence[Mapping[str, Any]]) -> list[list[dict[str, Any]]]:
+    """The refinement rounds stored in ``fit.json`` (none for a new fit).
+
+    Raises
+    ------
+    ScarletError
+        If the stored fit began with other settings (the fit file was edited).
+    """
+    path = out / PLAN_FILE
+    if not path.is_file():
+        return []
+    plan = read_json(path, "the fit's plan", "use a new --out folder")
+    if plan.get("design") != json.loads(json.dumps(points)):
+        raise ScarletError(
+            f"{path}: this folder holds a fit made with other settings (the fit file was "
+            "edited since); run it with the settings it was started with, or use a new "
+            "--out folder"
+        )
+    return [list(r) for r in plan.get("rounds", [])]
+
+
+def _run_fit(
+    spec: FitSpec,
+    out: Path,
+    scheduler: str | None,
+    n_workers: int | None,
+    progress: bool,
+    cache_root: str | Path | bool | None,
+) -> list[Scored]:
+    """:func:`run_fit` in its locked output folder."""
     options = {"scheduler": scheduler, "n_workers": n_workers, "cache_root": cache_root}
-    points = design(spec)
+    planned = design(spec)
+    rounds = _load_plan(out, planned)
+    write_checked_json(out / PLAN_FILE, {"design": planned, "rounds": rounds})
+    points = list(planned)
     first = run_sweep(_sweep(spec, points[:1], 1), out, plots=False, **options)[0]
     if first["status"] != "ok":
         raise ScarletError(f"the first build of the fit failed: {first['error']}")
@@ -171,7 +220,12 @@ def run_fit(
     for round_index in range(REFINE_ROUNDS):
         left = spec.max_points - len(points)
         share = math.ceil(left / (REFINE_ROUNDS - round_index))
-        new = refine(spec, points, [s.misfit for s in scored], share, round_index)
+        if round_index < len(rounds):  # planned before an interruption: the same again
+            new = rounds[round_index]
+        else:
+            new = refine(spec, points, [s.misfit for s in scored], share, round_index)
+            rounds.append(new)
+            write_checked_json(out / PLAN_FILE, {"design": planned, "rounds": rounds})
         if not new:
             break
         points += new
@@ -207,15 +261,22 @@ def fit_table(spec: FitSpec, ranked: Sequence[Scored]) -> str:
 
 
 def plot_fit(spec: FitSpec, ranked: Sequence[Scored], path: Path) -> None:
-    """Porosity against size of every tried setting (mean ± 1 s.d.), the observation's
-    box (±1 s.d. of each observed quantity) and the best setting marked."""
+    """Plot porosity against size of every tried setting and the observation.
+
+    Porosity against size of every tried setting (mean ± 1 s.d.), the observation's box
+    (±1 s.d. of each observed quantity) and the best setting marked; beside it the
+    settling velocity against size when the velocity is observed.
+    """
     from matplotlib.patches import Rectangle
 
+    from scarlet.fit.settling_panel import VELOCITY, plot_settling_panel
     from scarlet.plotting.figure import new_figure, save_figure
 
-    fig = new_figure(6.4, 4.8)
-    ax = fig.add_subplot()
     observed = {q.name: q for q in spec.observed}
+    fig = new_figure(12.8 if VELOCITY in observed else 6.4, 4.8)
+    ax = fig.add_subplot(1, 2 if VELOCITY in observed else 1, 1)
+    if VELOCITY in observed:
+        plot_settling_panel(fig.add_subplot(1, 2, 2), observed, ranked, ranked[0])
     if "size" in observed and "porosity" in observed:
         s, p = observed["size"], observed["porosity"]
         box = Rectangle((s.value - s.sd, p.value - p.sd), 2 * s.sd, 2 * p.sd)
@@ -281,8 +342,11 @@ def configure_fit_parser(p: argparse.ArgumentParser) -> None:
 
 
 def run_fit_command(args: argparse.Namespace) -> int:
-    """Run ``scarlet fit`` and print the best settings (exit 0 whether or not any agrees:
-    agreement is a finding, not an error)."""
+    """Run ``scarlet fit`` and print the best settings.
+
+    The exit status is 0 whether or not any setting agrees: agreement is a finding, not
+    an error.
+    """
     try:
         ranked = run_fit(args.fit, args.out, scheduler=args.scheduler, n_workers=args.workers,
                          progress=not args.no_progress)  # fmt: skip

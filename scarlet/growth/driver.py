@@ -43,18 +43,21 @@ from scarlet.backend.registry import get_backend
 from scarlet.config.build_config import BuildConfig
 from scarlet.config.shape_options import envelope_bodies, prepare_bodies
 from scarlet.errors import ScarletError
-from scarlet.files import atomic
-from scarlet.files.json_read import read_json
+from scarlet.files.json_read import read_json, write_checked_json
 from scarlet.growth.arrival_plan import Arrival, plan_arrivals
 from scarlet.growth.sampling import cap_directions, rotations, uniform_direction
 from scarlet.metrics.envelope import EnvelopePoints
 from scarlet.metrics.growth_metrics import GrowthMetrics, summary
 from scarlet.placements import Aggregate, Placement, ShapeSpec
+from scarlet.settling.aggregate import with_settling
 from scarlet.shapes.shape import Shape, load_shape
 
 #: 2 since 0.3.0: uniform orientations come from scipy's ``Rotation.random``, which
 #: consumes the placement stream differently, so a format-1 checkpoint cannot be resumed.
 CHECKPOINT_FORMAT = 2
+
+#: What to do about a damaged checkpoint (its particles cannot be recovered).
+CHECKPOINT_REMEDY = "start over with --overwrite (the particles it held are lost)"
 
 #: Called after each placed particle with (particles placed, total, porosity).
 ProgressCallback = Callable[[int, int, float], None]
@@ -77,7 +80,9 @@ class BuildResult:
 def entry_travel(
     start: np.ndarray, ray: np.ndarray, target: np.ndarray, radius: float
 ) -> np.ndarray | float:
-    """Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
+    """Travel along a path before it enters a ball, less a safety margin.
+
+    Travel along ``start − s·ray`` (s ≥ 0) before the path enters the ball of
     ``radius`` about ``target``, less a safety margin against round-off.
 
     Every point of the path before it is farther than ``radius`` from the target;
@@ -348,15 +353,15 @@ class Grower:
                 now = time.perf_counter()
                 self.timings["placement"] = before + now - started
                 if checkpoint is not None and now - last_save >= every:
-                    atomic.write_json(checkpoint, self.checkpoint_document())
+                    write_checked_json(checkpoint, self.checkpoint_document())
                     last_save = now
         except KeyboardInterrupt:
             if checkpoint is not None:
-                atomic.write_json(checkpoint, self.checkpoint_document())
+                write_checked_json(checkpoint, self.checkpoint_document())
             raise
         self.timings["placement"] = before + time.perf_counter() - started
         if checkpoint is not None:
-            atomic.write_json(checkpoint, self.checkpoint_document())
+            write_checked_json(checkpoint, self.checkpoint_document())
         return self.result()
 
     def result(self) -> BuildResult:
@@ -372,6 +377,7 @@ class Grower:
         )
         if self.apex_note:
             metrics["apex_note"] = self.apex_note
+        with_settling(metrics, self.config.settling, self.config.material.length_unit)
         reports = {
             spec.label: {**_shape_facts(shape), **self.backend.describe(self.bodies[spec])}
             for spec, shape in self.shapes.items()
@@ -401,7 +407,7 @@ def start(
     grower = Grower(config, cache_root)
     path = Path(checkpoint) if checkpoint is not None else None
     if resume and path is not None and path.is_file():
-        grower.restore(read_json(path, "the checkpoint"), path)
+        grower.restore(read_json(path, "the checkpoint", CHECKPOINT_REMEDY), path)
     return grower
 
 
