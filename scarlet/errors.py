@@ -32,7 +32,7 @@ class ScarletWarning(UserWarning):
     """Something the user should know while the command goes on.
 
     For example a damaged run of a sweep being built again; ``scarlet`` prints it as one
-    line.
+    line, ``scarlet: warning: ...``.
     """
 
 
@@ -45,7 +45,7 @@ class ScarletDeprecationWarning(FutureWarning):
 
 
 class FileWriteError(ScarletError, OSError):
-    """A file could not be written: the disk is full, or its folder is read-only or forbidden.
+    """A file could not be written: the disk is full, or its folder read-only or forbidden.
 
     The message names the file and, for a full disk, the space needed.
 

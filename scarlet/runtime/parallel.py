@@ -230,8 +230,7 @@ def _scheduler_lost(client: Any, exc: BaseException) -> bool:
 def _quiet_client() -> Iterator[None]:
     """Keep the Dask client's own error log off the user's terminal.
 
-    The log holds the tracebacks of a lost connection; :func:`run_tasks` reports that in
-    one line.
+    Its tracebacks of a lost connection say what :func:`run_tasks` reports in one line.
     """
     logger = logging.getLogger("distributed.client")
     level = logger.level
