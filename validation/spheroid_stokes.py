@@ -50,8 +50,10 @@ def spheroid_resistances(
 
 
 def random_orientation_velocity_ratio(axial: float, equatorial: float) -> float:
-    """Mean Stokes settling velocity of the randomly oriented spheroid over that of the
-    sphere of the same volume (π·μ·d_eq·(1/K_∥ + 2/K_⊥)).
+    """Mean Stokes velocity of the randomly oriented spheroid over its equivalent sphere's.
+
+    The ratio is π·μ·d_eq·(1/K_∥ + 2/K_⊥), d_eq the diameter of the sphere of the same
+    volume.
     """
     along, across = spheroid_resistances(axial, equatorial)
     diameter = 2.0 * (axial * equatorial * equatorial) ** (1.0 / 3.0)

@@ -32,6 +32,7 @@ GUIDE_PAGES = {
     "examples": ("gallery/index.md", "Gallery of the examples"),
     "validate": ("guide/validation.md", "Validation"),
     "compare": ("guide/validation.md#comparing-the-backends-on-your-own-config", "Validation"),
+    "settle": ("settling.md", "Settling"),
 }
 
 

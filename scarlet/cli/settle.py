@@ -139,8 +139,10 @@ def _aggregate_block(
     shapes: Mapping[ShapeSpec, Shape],
     points: np.ndarray,
 ) -> dict[str, Any]:
-    """The aggregate in its own ``[settling]`` fluid: its envelope's descriptors (from the
-    metrics, or of the mesh envelope for a folder written before they existed).
+    """The aggregate settling in its own ``[settling]`` fluid.
+
+    Its envelope's descriptors come from the metrics, or from the mesh envelope for a
+    folder written before they existed.
     """
     from scarlet.settling.aggregate import body_density, settle_body, shape_descriptors
     from scarlet.settling.descriptors import Descriptors
@@ -162,8 +164,10 @@ def _print_block(
     settings: SettlingConfig,
     reynolds: float,
 ) -> dict[str, Any]:
-    """The print (the mesh solid at ``target``'s size and density) in the column's fluid,
-    the size matching ``reynolds``, and a note when that size is too small to print.
+    """The print settling in the column's fluid, and the size matching ``reynolds``.
+
+    The print is the mesh solid at ``target``'s size and density; a note says when the
+    matching size is too small to print.
     """
     from scarlet.settling.aggregate import print_settling
     from scarlet.settling.descriptors import envelope_descriptors

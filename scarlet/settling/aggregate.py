@@ -100,8 +100,10 @@ def settling_metrics(
 def with_settling(
     metrics: dict[str, Any], settings: SettlingConfig, length_unit: float
 ) -> dict[str, Any]:
-    """``metrics`` with its ``settling`` block and ``settling_velocity`` (m/s, the number
-    sweeps and fits read) added; a warning instead where it fails.
+    """Add the ``settling`` block and ``settling_velocity`` to ``metrics``.
+
+    ``settling_velocity`` (m/s) is the number sweeps and fits read. Where the velocity
+    cannot be computed, a warning is added instead.
     """
     if metrics.get("shape") is None:
         return metrics

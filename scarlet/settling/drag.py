@@ -81,6 +81,7 @@ class BagheriBonadonna(DragLaw):
         return k_s, k_n
 
     def coefficient(self, reynolds: float, body: Descriptors, density_ratio: float) -> float:
+        """C_D of the formula in the class docstring."""
         k_s, k_n = self.corrections(body, density_ratio)
         scaled = reynolds * k_n / k_s
         return 24.0 * k_s / reynolds * (1.0 + 0.125 * scaled ** (2.0 / 3.0)) + 0.46 * k_n / (
@@ -88,6 +89,7 @@ class BagheriBonadonna(DragLaw):
         )
 
     def validity(self, reynolds: float, body: Descriptors, density_ratio: float) -> str | None:
+        """A note above the sub-critical range (Re > 3·10⁵)."""
         if reynolds > self.max_reynolds:
             return (
                 f"Re = {reynolds:.3g} is above the sub-critical range (Re < 3e5) the "
@@ -121,12 +123,14 @@ class Ganser(DragLaw):
         return k1, k2
 
     def coefficient(self, reynolds: float, body: Descriptors, density_ratio: float) -> float:
+        """C_D of the formula in the class docstring."""
         k1, k2 = self.factors(body)
         scaled = reynolds * k1 * k2
         return k2 * (24.0 / scaled * (1.0 + 0.1118 * scaled**0.6567) + 0.4305 / (
             1.0 + 3305.0 / scaled))  # fmt: skip
 
     def validity(self, reynolds: float, body: Descriptors, density_ratio: float) -> str | None:
+        """A note above Ganser's stated range (Re·K₁·K₂ > 10⁵)."""
         k1, k2 = self.factors(body)
         if reynolds * k1 * k2 > self.max_scaled_reynolds:
             return (
@@ -147,11 +151,13 @@ class StandardSphere(DragLaw):
     max_reynolds: ClassVar[float] = 1e6
 
     def coefficient(self, reynolds: float, body: Descriptors, density_ratio: float) -> float:
+        """C_D of the standard curve at ``reynolds`` (the shape is ignored)."""
         from fluids.drag import Clift
 
         return float(Clift(min(reynolds, self.max_reynolds)))
 
     def validity(self, reynolds: float, body: Descriptors, density_ratio: float) -> str | None:
+        """A note above the curve's range (Re > 10⁶)."""
         if reynolds > self.max_reynolds:
             return f"Re = {reynolds:.3g} is above the standard drag curve's range (1e6)"
         return None

@@ -58,7 +58,9 @@ class SettlingConfig:
 
 
 def _fluid_properties(fields: Mapping[str, Any], name: Callable[[str], str]) -> str | None:
-    """Density and viscosity come together; a temperature or pressure is for air only;
+    """Check the fluid fields of a ``[settling]`` table together.
+
+    Density and viscosity come together; a temperature or pressure is for air only;
     without them the fluid must be one with tabulated properties.
     """
     given = [key for key in ("density", "viscosity") if fields.get(key) is not None]

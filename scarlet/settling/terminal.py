@@ -34,8 +34,10 @@ _LOG_RE_BRACKET = (-20.0, 9.0)
 
 
 def regime(reynolds: float) -> str:
-    """The flow regime: ``Stokes`` (Re < 0.1), ``intermediate``, ``Newton`` (10³ ≤ Re < 3·10⁵)
-    or ``supercritical``.
+    """The flow regime at ``reynolds``.
+
+    ``Stokes`` (Re < 0.1), ``intermediate``, ``Newton`` (10³ ≤ Re < 3·10⁵) or
+    ``supercritical``.
     """
     if reynolds < STOKES_LIMIT:
         return "Stokes"
