@@ -137,6 +137,7 @@ def test_scarlet_settle_refuses_a_folder_without_mass_in_one_line(small_folder, 
     folder.mkdir()
     metrics = json.loads((small_folder / "metrics.json").read_text())
     del metrics["mass"]
+    metrics.pop("checksum", None)  # a metrics.json of an older version: no checksum
     (folder / "metrics.json").write_text(json.dumps(metrics))
     (folder / "placements.json").write_bytes((small_folder / "placements.json").read_bytes())
     assert main(["settle", str(folder)]) == 2
