@@ -34,7 +34,7 @@ _LOG_RE_BRACKET = (-20.0, 9.0)
 
 
 def regime(reynolds: float) -> str:
-    """The flow regime at Reynolds number ``reynolds``.
+    """The flow regime at ``reynolds``.
 
     ``Stokes`` (Re < 0.1), ``intermediate``, ``Newton`` (10³ ≤ Re < 3·10⁵) or
     ``supercritical``.
