@@ -28,6 +28,10 @@ class Part:
         Whether the geometry is a convex part.
     centre, radius
         A sphere holding every vertex (bounding-box centre, largest distance from it).
+    inner_radius
+        The radius of a ball about ``centre`` inside the part: the smallest distance from
+        ``centre`` to the plane of a hull triangle of a convex part; 0 for a mesh (no
+        such ball is known) or when ``centre`` is not inside.
     """
 
     geometry: fcl.CollisionGeometry
@@ -36,6 +40,7 @@ class Part:
     convex: bool
     centre: np.ndarray = field(init=False)
     radius: float = field(init=False)
+    inner_radius: float = field(init=False)
 
     def __post_init__(self) -> None:
         centre = 0.5 * (self.vertices.min(axis=0) + self.vertices.max(axis=0))
@@ -43,6 +48,18 @@ class Part:
         object.__setattr__(
             self, "radius", float(np.linalg.norm(self.vertices - centre, axis=1).max())
         )
+        object.__setattr__(self, "inner_radius", self._inner_radius() if self.convex else 0.0)
+
+    def _inner_radius(self) -> float:
+        corners = self.vertices[self.triangles]
+        normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+        heights = np.einsum("ij,ij->i", normals, corners[:, 0] - self.centre)
+        # Degenerate triangles have no plane; the others bound the part from outside.
+        valid = lengths > 0.0
+        if not valid.any():
+            return 0.0
+        return max(float((heights[valid] / lengths[valid]).min()), 0.0)
 
 
 @dataclass(eq=False)

@@ -47,15 +47,20 @@ from typing import Any
 import fcl
 import numpy as np
 
-from scarlet.backend.interface import Contact, ContactQuery, Scene
+from scarlet.backend.interface import CandidateBound, Contact, ContactQuery, Contacts, Scene
 from scarlet.backend.rows import GrowingRows
 from scarlet.errors import BackendError
 from scarlet.placements import Placement
 from scarlet.shapes.fcl_geometry import mesh_geometry
 from scarlet_exact.body import ExactBody, Part
+from scarlet_exact.cone import ConeBounds, approach_times
 
 _SIGNED = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
 _NEAREST = fcl.DistanceRequest(enable_nearest_points=True)
+#: Unsigned distance: −1 as soon as GJK finds the pair intersecting (no penetration depth).
+_INTERSECTS = fcl.DistanceRequest()
+#: The result of those tests (never read).
+_RESULT = fcl.DistanceResult()
 #: Bounding radius of the first body added, in scene units.
 _SCENE_RADIUS = 1000.0
 #: Moving bodies whose scaled geometry is kept (the most recent (body, scale) pairs).
@@ -105,6 +110,7 @@ class _Mover:
         self.by_geometry = {id(p.part.geometry): p for p in self.posed}
         self.local_centres = np.array([p.centre for p in parts])
         self.radii = np.array([p.radius for p in parts])
+        self.inner_radii = np.array([p.inner_radius for p in parts])
         self.manager: fcl.DynamicAABBTreeCollisionManager | None = None
         if len(parts) > 1:
             self.manager = fcl.DynamicAABBTreeCollisionManager()
@@ -141,14 +147,7 @@ def _sphere_times(
     (0 if it already is, infinite if it never does)."""
     offset = moving[:, None, :] - placed[None, :, :]
     reach = moving_radii[:, None] + placed_radii[None, :] + margin
-    excess = np.einsum("mkj,mkj->mk", offset, offset) - reach * reach
-    along = offset @ direction
-    disc = along * along - excess
-    times = np.full(excess.shape, np.inf)
-    ahead = (along < 0.0) & (disc >= 0.0)
-    times[ahead] = -along[ahead] - np.sqrt(disc[ahead])
-    times[excess <= 0.0] = 0.0
-    return times
+    return approach_times(offset, reach, offset @ direction)
 
 
 def _exact_pair(mover: _Posed, placed: _Posed) -> tuple[float, np.ndarray, np.ndarray]:
@@ -246,7 +245,8 @@ class ExactScene(Scene):
         self._parts: list[_Posed] = []
         self._by_geometry: dict[int, _Posed] = {}
         self._bodies = GrowingRows((4,))  # centre x, y, z and bounding radius of each body
-        self._spheres = GrowingRows((5,))  # centre, radius and body index of each part
+        # Centre, radius, body index and inner radius of each part.
+        self._spheres = GrowingRows((6,))
         self._movers: OrderedDict[tuple[ExactBody, float], _Mover] = OrderedDict()
 
     def __len__(self) -> int:
@@ -298,7 +298,7 @@ class ExactScene(Scene):
         self._manager.setup()
         self._bodies.append([*translation, placement.scale * body.radius / self._unit])
         for p in posed:
-            self._spheres.append([*p.centre, p.part.radius, index])
+            self._spheres.append([*p.centre, p.part.radius, index, p.part.inner_radius])
         return index
 
     def _candidates(
@@ -386,6 +386,100 @@ class ExactScene(Scene):
                 )
             travel += step
         return None
+
+    def first_contacts(self, query: ContactQuery, bound: CandidateBound | None = None) -> Contacts:
+        """First contacts of all the candidates of one cone (see
+        :meth:`scarlet.backend.interface.Scene.first_contacts`).
+
+        One broad phase and the sphere bounds of every candidate
+        (:class:`~scarlet_exact.cone.ConeBounds`) settle, without FCL, the candidates that
+        miss and those that stop before the caller's bound (their inner spheres meet
+        before it). The others are taken most promising first (the largest guessed
+        travel beyond the bound): a candidate that intersects the aggregate half the
+        tolerance before its path enters the bound cannot win either (it touched before;
+        one GJK intersection test per close pair); the rest are searched one at a time
+        (:meth:`first_contact`, so their travels are exactly the one-candidate ones).
+        Every known travel tightens the bound for the candidates still open.
+
+        Raises
+        ------
+        BackendError
+            If a searched candidate overlaps the aggregate where its search starts.
+        """
+        count = len(query)
+        travel = np.full(count, np.inf)
+        partners: list[tuple[int, ...] | None] = [None] * count
+        if len(self) == 0:
+            return Contacts(travel, tuple(partners))
+        if not query.tolerance > 0.0:
+            raise ValueError(f"contact tolerance must be positive, got {query.tolerance}")
+        unit = self._unit
+        assert unit is not None
+        body, scale = query.body, query.scale
+        given = np.asarray(query.directions, dtype=float).reshape(count, 3)
+        directions = given / np.sqrt(np.einsum("ij,ij->i", given, given))[:, None]
+        rotations = np.asarray(query.rotations, dtype=float).reshape(count, 3, 3)
+        origins = np.asarray(query.starts, dtype=float).reshape(count, 3) / unit
+        tol, reach = query.tolerance / unit, scale * body.radius / unit
+        mover = self._mover(body, scale)
+        spheres = self._spheres.view()
+        cone = ConeBounds.of(
+            origins, directions, rotations,
+            (mover.local_centres, mover.radii, mover.inner_radii, reach + tol),
+            self._bodies.view(),
+            (spheres[:, :3], spheres[:, 3], spheres[:, 5], spheres[:, 4].astype(np.int64)),
+            tol, query.max_travel / unit,
+        )  # fmt: skip
+        known = np.where(np.isfinite(cone.lower), np.nan, np.inf)
+        lower, upper = cone.lower * unit, cone.upper * unit
+        guess = cone.estimate(2.0 * reach) * unit
+        limits = np.zeros(count)
+        open_ = np.isfinite(lower)
+        changed = bound is not None
+        while open_.any():
+            if changed:
+                limits = np.broadcast_to(np.asarray(bound(known), dtype=float), (count,))
+                changed = False
+                settled = open_ & (upper < limits)
+                travel[settled] = upper[settled]
+                open_ &= ~settled
+                if not open_.any():
+                    break
+            i = int(np.argmax(np.where(open_, guess - limits, -np.inf)))
+            open_[i] = False
+            probe = limits[i] / unit - 0.5 * tol
+            if lower[i] < limits[i] and self._overlaps(
+                mover, rotations[i], origins[i] + probe * directions[i], cone.parts_of(i)
+            ):
+                travel[i] = lower[i]
+                continue
+            contact = self.first_contact(query.candidate(i), min_travel=float(limits[i]))
+            if contact is None:
+                known[i] = np.inf
+                continue
+            travel[i] = contact.travel
+            if contact.travel >= limits[i]:
+                known[i] = contact.travel
+                partners[i] = contact.partners
+                changed = bound is not None
+        return Contacts(travel, tuple(partners))
+
+    def _overlaps(
+        self, mover: _Mover, rotation: np.ndarray, position: np.ndarray, candidates: np.ndarray
+    ) -> bool:
+        """Whether ``mover`` at this pose intersects a convex candidate part (GJK's
+        intersection test, one FCL call per pair whose bounding spheres meet)."""
+        moving = mover.place(rotation, position)
+        spheres = self._spheres.view()[candidates]
+        offset = moving[:, None, :] - spheres[None, :, :3]
+        reach = mover.radii[:, None] + spheres[None, :, 3]
+        near = np.einsum("mkj,mkj->mk", offset, offset) <= reach * reach
+        for i, k in zip(*np.nonzero(near), strict=True):
+            posed, placed = mover.posed[i], self._parts[candidates[k]]
+            convex = posed.part.convex and placed.part.convex
+            if convex and fcl.distance(posed.obj, placed.obj, _INTERSECTS, _RESULT) < 0.0:
+                return True
+        return False
 
     @staticmethod
     def _partners(

@@ -1,0 +1,137 @@
+"""Sphere bounds on the first contacts of all the candidates of one cone at once.
+
+Every candidate of a cone is the same body at its own rotation, start and direction.
+Each part of a body has two spheres about its centre: one holding every vertex
+(:attr:`~scarlet_exact.body.Part.radius`) and one inside it
+(:attr:`~scarlet_exact.body.Part.inner_radius`). For a candidate and a placed part, the
+travel at which the outer spheres come within the margin is a lower bound on the pair's
+contact (the search cannot stop before it), and the travel at which the inner spheres
+meet is an upper bound (by then the parts overlap, so they touched earlier). Both are
+solved in closed form for every (candidate, moving part, placed part) pair of the cone
+in a few array operations, after one broad phase (the swept bounding sphere of each
+candidate against every placed body's bounding sphere, as
+:meth:`~scarlet_exact.scene.ExactScene.first_contact` does for one).
+
+These bounds decide, with no FCL call, which candidates miss, and which cannot win
+under the engine's candidate bound (they stop before it), and guess where the others
+stop, so that the likely winner is refined first (:meth:`ConeBounds.estimate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def approach_times(offset: np.ndarray, reach: np.ndarray, along: np.ndarray) -> np.ndarray:
+    """Travel along a unit direction before moving sphere centres at ``offset`` from fixed
+    ones come within ``reach`` of them: 0 if already within, ``inf`` if never.
+
+    ``offset`` (..., 3) is the moving centre minus the fixed one, ``reach`` (...) the sum
+    of the radii (and margin), ``along`` (...) the offset's component along the
+    direction (the caller's dot product, so that its rounding is the caller's).
+    """
+    excess = np.einsum("...j,...j->...", offset, offset) - reach * reach
+    disc = along * along - excess
+    times = np.full(excess.shape, np.inf)
+    ahead = (along < 0.0) & (disc >= 0.0)
+    times[ahead] = -along[ahead] - np.sqrt(disc[ahead])
+    times[excess <= 0.0] = 0.0
+    return times
+
+
+@dataclass(frozen=True)
+class ConeBounds:
+    """Per candidate of one cone (scene units): the travel before which it cannot stop
+    and a travel by which it has stopped.
+
+    Attributes
+    ----------
+    lower
+        (M,) lower bound on each candidate's contact travel; ``inf`` for a candidate that
+        meets no placed part within the travel limit (a miss).
+    upper
+        (M,) travel by which the candidate overlaps some placed part, so that its contact
+        is before it; ``inf`` where no inner spheres meet within the limit, or where they
+        already overlap at the start (the search must report that).
+    pairs
+        (candidate, placed part) index pairs of the broad phase, sorted by candidate.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    pairs: tuple[np.ndarray, np.ndarray]
+
+    def parts_of(self, candidate: int) -> np.ndarray:
+        """Indices of the placed parts of the bodies that ``candidate``'s path meets."""
+        first, last = np.searchsorted(self.pairs[0], [candidate, candidate + 1])
+        return self.pairs[1][first:last]
+
+    @classmethod
+    def of(
+        cls,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        rotations: np.ndarray,
+        moving: tuple[np.ndarray, np.ndarray, np.ndarray, float],
+        bodies: np.ndarray,
+        parts: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        margin: float,
+        limit: float,
+    ) -> ConeBounds:
+        """Bounds of M candidates against the placed parts.
+
+        Parameters
+        ----------
+        origins, directions, rotations
+            (M, 3) starts, (M, 3) unit directions and (M, 3, 3) rotations.
+        moving
+            The moving body's parts in its frame: centres (P, 3), outer radii (P,), inner
+            radii (P,), and the body's bounding radius about its origin.
+        bodies
+            (B, 4) bounding sphere (centre, radius) of each placed body.
+        parts
+            The placed parts: centres (K, 3), outer radii (K,), inner radii (K,), and the
+            index of the body of each (K,).
+        margin
+            The gap the search keeps (the outer spheres' lower bound is taken at it).
+        limit
+            Largest travel.
+        """
+        count = len(origins)
+        centres, radii, inner, body_radius = moving
+        placed, placed_radii, placed_inner, owner = parts
+        # Broad phase: which bodies each candidate's swept bounding sphere meets.
+        offset = origins[:, None, :] - bodies[None, :, :3]
+        along = np.einsum("mbj,mbj->mb", offset, directions[:, None, :])
+        disc = along * along - (
+            np.einsum("mbj,mbj->mb", offset, offset) - (bodies[None, :, 3] + body_radius) ** 2
+        )
+        root = np.sqrt(np.maximum(disc, 0.0))
+        met = (disc >= 0.0) & (-along + root >= 0.0) & (-along - root <= limit)
+        candidate, part = np.nonzero(met[:, owner])
+        lower = np.full(count, np.inf)
+        upper = np.full(count, np.inf)
+        if not len(candidate):
+            return cls(lower, upper, (candidate, part))
+        # Every moving part against every placed part of the bodies met: (pairs, P).
+        world = np.einsum("mij,pj->mpi", rotations, centres) + origins[:, None, :]
+        offset = world[candidate] - placed[part][:, None, :]
+        along = np.einsum("npj,nj->np", offset, directions[candidate])
+        low = approach_times(offset, radii[None, :] + placed_radii[part][:, None] + margin, along)
+        np.minimum.at(lower, candidate, low.min(axis=1))
+        both = (inner[None, :] > 0.0) & (placed_inner[part][:, None] > 0.0)
+        high = approach_times(offset, inner[None, :] + placed_inner[part][:, None], along)
+        high[~both] = np.inf
+        np.minimum.at(upper, candidate, high.min(axis=1))
+        # A start overlap is for the search to report, not to be bounded away.
+        upper[candidate[(high == 0.0).any(axis=1)]] = np.inf
+        lower[lower > limit] = np.inf
+        upper[upper > limit] = np.inf
+        return cls(lower, upper, (candidate, part))
+
+    def estimate(self, spread: float) -> np.ndarray:
+        """A guess of each candidate's contact travel: its upper bound where known,
+        else its lower bound plus ``spread``."""
+        return np.where(np.isfinite(self.upper), self.upper, self.lower + spread)

@@ -1,0 +1,136 @@
+"""Exact backend, all the candidates of a cone at once: the sphere bounds hold, and the
+engine places exactly what the one-candidate-at-a-time loop places."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from exact_support import ELLIPSOID, SPHERE, TOLERANCE, grow
+
+from scarlet.backend.interface import ContactQuery, Scene
+from scarlet.config.build_config import BuildConfig
+from scarlet.growth import driver
+from scarlet.growth.driver import SelectionBound
+from scarlet.growth.sampling import cap_directions, rotations
+from scarlet.placements import Placement
+from scarlet.shapes.shape import load_shape
+from scarlet_exact.backend import ExactBackend
+from scarlet_exact.body import Part
+from scarlet_exact.cone import ConeBounds
+from scarlet_exact.scene import ExactScene
+
+
+@pytest.fixture(scope="module")
+def grown() -> tuple[ExactScene, object]:
+    """A sphere core with 12 ellipsoids, and the ellipsoid body."""
+    backend = ExactBackend()
+    core, particle = backend.prepare(load_shape(SPHERE)), backend.prepare(load_shape(ELLIPSOID))
+    scene = backend.new_scene()
+    grow(scene, (core, 3.0), particle, 12, seed=4)
+    return scene, particle
+
+
+def _cone(particle, seed: int) -> tuple[ContactQuery, SelectionBound]:
+    """A cone of 8 rays × 4 orientations aimed at the centre, as the engine aims them."""
+    rng = np.random.default_rng(seed)
+    rays = cap_directions(np.array([0.0, 0.0, 1.0]), 50.0, 8, rng)
+    turns = rotations("uniform", 4, rng, groups=len(rays))
+    paths = np.repeat(rays, 4, axis=0)
+    starts = 12.0 * paths
+    query = ContactQuery(particle, 1.0, turns, starts, -paths, 24.0, TOLERANCE)
+    return query, SelectionBound(starts, paths, np.zeros(3))
+
+
+def test_inner_radius_of_a_convex_part_is_its_inradius() -> None:
+    # A cube of side 2 about (1, 1, 1): the inner ball about its centre has radius 1.
+    corners = np.array([[x, y, z] for x in (0, 2) for y in (0, 2) for z in (0, 2)], float)
+    from scarlet.shapes.fcl_geometry import convex_geometry, flatten_faces, oriented_hull
+
+    vertices, triangles, _ = oriented_hull(corners, "cube")
+    part = Part(convex_geometry(vertices, flatten_faces(triangles), "cube"), vertices,
+                triangles, True)  # fmt: skip
+    assert part.inner_radius == pytest.approx(1.0)
+    assert part.radius == pytest.approx(np.sqrt(3.0))
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_sphere_bounds_hold_the_one_candidate_travels(grown, seed) -> None:
+    scene, particle = grown
+    query, _ = _cone(particle, seed)
+    unit = scene.unit
+    mover = scene._mover(particle, 1.0)
+    spheres = scene._spheres.view()
+    tol = TOLERANCE / unit
+    bounds = ConeBounds.of(
+        query.starts / unit, query.directions, query.rotations,
+        (mover.local_centres, mover.radii, mover.inner_radii, particle.radius / unit + tol),
+        scene._bodies.view(),
+        (spheres[:, :3], spheres[:, 3], spheres[:, 5], spheres[:, 4].astype(np.int64)),
+        tol, query.max_travel / unit,
+    )  # fmt: skip
+    hits = misses = settled = 0
+    for i in range(len(query)):
+        contact = scene.first_contact(query.candidate(i))
+        if contact is None:
+            misses += 1
+            assert not np.isfinite(bounds.upper[i])
+            continue
+        hits += 1
+        assert bounds.lower[i] * unit <= contact.travel
+        if np.isfinite(bounds.upper[i]):
+            settled += 1
+            assert contact.travel < bounds.upper[i] * unit
+    assert hits and settled  # the cone hits, and some upper bounds are known
+    assert np.isinf(bounds.lower).sum() <= misses  # a sure miss is a miss
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_batched_contacts_choose_what_the_loop_chooses(grown, seed) -> None:
+    scene, particle = grown
+    query, bound = _cone(particle, seed)
+    batched = scene.first_contacts(query, bound)
+    looped = Scene.first_contacts(scene, query, bound)
+    best = bound.winner(batched)
+    assert best is not None and best == bound.winner(looped)
+    assert batched.travel[best] == looped.travel[best]
+    assert batched.partners[best] == looped.partners[best]
+    # Without a bound every candidate is searched: the one-candidate travels exactly.
+    everything = scene.first_contacts(query)
+    for i in range(len(query)):
+        contact = scene.first_contact(query.candidate(i))
+        expected = np.inf if contact is None else contact.travel
+        assert everything.travel[i] == expected
+        assert everything.partners[i] == (None if contact is None else contact.partners)
+    # Candidates dropped as unable to win do stop before their bound.
+    dropped = np.array([p is None for p in batched.partners]) & np.isfinite(batched.travel)
+    exact = np.where(np.isfinite(everything.travel), everything.travel, np.inf)
+    assert (everything.travel[dropped] < bound(exact)[dropped]).all()
+
+
+def _build_doc() -> dict:
+    return {
+        "core": {"shape": "ellipsoid", "axes": [10.0, 7.0, 5.0], "size": 10.0},
+        "coating": [{"shape": "fine_ash", "subdivisions": 2}],
+        "sizes": {"values": [2.0, 3.0, 4.0, 2.5] * 3},
+        "placement": {
+            "backend": "exact", "seed": 3, "cone_aperture_deg": 50.0, "n_rays": 6,
+            "n_orientations": 4,
+        },
+        "output": {"pictures": False},
+    }  # fmt: skip
+
+
+def test_engine_places_exactly_as_the_one_by_one_loop(monkeypatch) -> None:
+    batched = driver.grow(BuildConfig.from_dict(_build_doc()))
+    monkeypatch.setattr(ExactScene, "first_contacts", Scene.first_contacts)
+    looped = driver.grow(BuildConfig.from_dict(_build_doc()))
+    assert json.dumps(batched.aggregate.to_json()) == json.dumps(looped.aggregate.to_json())
+    # And nothing interpenetrates.
+    scene = ExactBackend().new_scene()
+    for placement in batched.aggregate.placements:
+        body = batched.bodies[placement.shape]
+        assert scene.overlapping(body, placement, TOLERANCE * placement.scale) == ()
+        scene.add(body, Placement(placement.shape, placement.scale, placement.rotation,
+                                  placement.translation))  # fmt: skip
