@@ -236,6 +236,67 @@ class _Penetration:
         return False
 
 
+@dataclass
+class _Probes:
+    """Candidates posed where their paths enter the engine's bound, and the (moving part,
+    placed part) pairs of each whose bounding spheres meet there, closest first."""
+
+    positions: np.ndarray
+    first: np.ndarray
+    moving: np.ndarray
+    placed: np.ndarray
+
+    @classmethod
+    def none(cls, count: int) -> _Probes:
+        """No candidate posed."""
+        empty = np.empty(0, dtype=np.int64)
+        return cls(np.zeros((count, 3)), np.zeros(count + 1, dtype=np.int64), empty, empty)
+
+    @classmethod
+    def of(
+        cls,
+        scene: ExactScene,
+        mover: _Mover,
+        rotations: np.ndarray,
+        which: np.ndarray,
+        positions: np.ndarray,
+        pairs: tuple[np.ndarray, np.ndarray],
+        count: int,
+    ) -> _Probes:
+        """Pose the candidates ``which`` (sorted) at ``positions``; ``pairs`` are the
+        (candidate, placed part) pairs of the broad phase."""
+        selected = np.isin(pairs[0], which)
+        candidate, parts = pairs[0][selected], pairs[1][selected]
+        posed = np.zeros((count, 3))
+        posed[which] = positions
+        spheres = scene._spheres.view()
+        world = np.einsum("nij,pj->npi", rotations[candidate], mover.local_centres)
+        offset = world + (posed[candidate] - spheres[parts, :3])[:, None, :]
+        reach = mover.radii[None, :] + spheres[parts, 3, None]
+        closeness = np.einsum("npj,npj->np", offset, offset) / (reach * reach)
+        pair, moving = np.nonzero(closeness <= 1.0)
+        order = np.lexsort((closeness[pair, moving], candidate[pair]))
+        pair, moving = pair[order], moving[order]
+        first = np.searchsorted(candidate[pair], np.arange(count + 1))
+        return cls(posed, first, moving, parts[pair])
+
+    def intersect(self, scene: ExactScene, mover: _Mover, rotations: np.ndarray, i: int) -> bool:
+        """Whether candidate ``i``, posed, intersects a convex placed part (GJK's
+        intersection test, one FCL call per pair whose bounding spheres meet)."""
+        span = slice(self.first[i], self.first[i + 1])
+        pose = None
+        for moving, placed in zip(self.moving[span].tolist(), self.placed[span].tolist(),
+                                  strict=True):  # fmt: skip
+            part, other = mover.posed[moving], scene._parts[placed]
+            if not (part.part.convex and other.part.convex):
+                continue
+            pose = pose or fcl.Transform(rotations[i], self.positions[i])
+            part.obj.setTransform(pose)
+            if fcl.distance(part.obj, other.obj, _INTERSECTS, _RESULT) < 0.0:
+                return True
+        return False
+
+
 class ExactScene(Scene):
     """Placed bodies as FCL objects (method in the module docstring)."""
 
@@ -435,51 +496,37 @@ class ExactScene(Scene):
         guess = cone.estimate(2.0 * reach) * unit
         limits = np.zeros(count)
         open_ = np.isfinite(lower)
-        changed = bound is not None
         while open_.any():
-            if changed:
+            probes = _Probes.none(count)
+            if bound is not None:
                 limits = np.broadcast_to(np.asarray(bound(known), dtype=float), (count,))
-                changed = False
                 settled = open_ & (upper < limits)
                 travel[settled] = upper[settled]
                 open_ &= ~settled
-                if not open_.any():
-                    break
-            i = int(np.argmax(np.where(open_, guess - limits, -np.inf)))
-            open_[i] = False
-            probe = limits[i] / unit - 0.5 * tol
-            if lower[i] < limits[i] and self._overlaps(
-                mover, rotations[i], origins[i] + probe * directions[i], cone.parts_of(i)
-            ):
-                travel[i] = lower[i]
-                continue
-            contact = self.first_contact(query.candidate(i), min_travel=float(limits[i]))
-            if contact is None:
-                known[i] = np.inf
-                continue
-            travel[i] = contact.travel
-            if contact.travel >= limits[i]:
-                known[i] = contact.travel
-                partners[i] = contact.partners
-                changed = bound is not None
+                # Those that intersect the aggregate half the tolerance before their path
+                # enters the bound touched before it (tested when their turn comes).
+                probed = np.flatnonzero(open_ & (lower < limits))
+                positions = origins[probed] + (
+                    (limits[probed] / unit - 0.5 * tol)[:, None] * directions[probed]
+                )
+                probes = _Probes.of(self, mover, rotations, probed, positions, cone.pairs, count)
+            taken = np.flatnonzero(open_)
+            for i in taken[np.argsort(limits[taken] - guess[taken], kind="stable")].tolist():
+                open_[i] = False
+                if probes.intersect(self, mover, rotations, i):
+                    travel[i] = lower[i]
+                    continue
+                contact = self.first_contact(query.candidate(i), min_travel=float(limits[i]))
+                if contact is None:
+                    known[i] = np.inf
+                    continue
+                travel[i] = contact.travel
+                if contact.travel >= limits[i]:
+                    known[i] = contact.travel
+                    partners[i] = contact.partners
+                    if bound is not None:
+                        break  # a new bound for the rest
         return Contacts(travel, tuple(partners))
-
-    def _overlaps(
-        self, mover: _Mover, rotation: np.ndarray, position: np.ndarray, candidates: np.ndarray
-    ) -> bool:
-        """Whether ``mover`` at this pose intersects a convex candidate part (GJK's
-        intersection test, one FCL call per pair whose bounding spheres meet)."""
-        moving = mover.place(rotation, position)
-        spheres = self._spheres.view()[candidates]
-        offset = moving[:, None, :] - spheres[None, :, :3]
-        reach = mover.radii[:, None] + spheres[None, :, 3]
-        near = np.einsum("mkj,mkj->mk", offset, offset) <= reach * reach
-        for i, k in zip(*np.nonzero(near), strict=True):
-            posed, placed = mover.posed[i], self._parts[candidates[k]]
-            convex = posed.part.convex and placed.part.convex
-            if convex and fcl.distance(posed.obj, placed.obj, _INTERSECTS, _RESULT) < 0.0:
-                return True
-        return False
 
     @staticmethod
     def _partners(
