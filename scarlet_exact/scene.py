@@ -32,17 +32,21 @@ direction. To keep that rare, all geometry is built in scene units in which the 
 added (the core) has bounding radius 1000; where the certified separation still leaves no
 room to step, the pair's exact distance is recomputed from the hull triangles (FCL BVH).
 
-Placed parts are also kept in an FCL ``DynamicAABBTreeCollisionManager``, which answers
-:meth:`ExactScene.overlapping` for arbitrary placements.
+All the candidates of one cone (:meth:`ExactScene.first_contacts`) share one broad phase
+and the sphere bounds of :mod:`scarlet_exact.cone`; those bounds, and a GJK intersection
+test where a candidate's path enters the engine's bound, settle every candidate that
+misses or cannot win, so that the search above runs only for the few that may win.
+
+Bodies of one shape and size share their FCL geometry (it is built once, at the first
+query of that size); :meth:`ExactScene.overlapping` tests every part pair whose bounding
+spheres meet.
 """
 
 from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import fcl
 import numpy as np
@@ -107,15 +111,9 @@ class _Mover:
             _Posed(p, fcl.CollisionObject(p.geometry, fcl.Transform()), np.eye(3), np.zeros(3))
             for p in parts
         ]
-        self.by_geometry = {id(p.part.geometry): p for p in self.posed}
         self.local_centres = np.array([p.centre for p in parts])
         self.radii = np.array([p.radius for p in parts])
         self.inner_radii = np.array([p.inner_radius for p in parts])
-        self.manager: fcl.DynamicAABBTreeCollisionManager | None = None
-        if len(parts) > 1:
-            self.manager = fcl.DynamicAABBTreeCollisionManager()
-            self.manager.registerObjects([p.obj for p in self.posed])
-            self.manager.setup()
 
     def place(self, rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
         """Pose every part; return the world centres of the part spheres (M, 3)."""
@@ -123,16 +121,7 @@ class _Mover:
         for posed in self.posed:
             posed.obj.setTransform(transform)
             posed.move(rotation, position)
-        if self.manager is not None:
-            self.manager.update()
         return self.local_centres @ rotation.T + position
-
-    def collide(self, scene: fcl.DynamicAABBTreeCollisionManager, callback: Any) -> None:
-        """Run a broad-phase collision callback of these parts against ``scene``."""
-        if self.manager is not None:
-            scene.collide(self.manager, None, callback)
-        else:
-            scene.collide(self.posed[0].obj, None, callback)
 
 
 def _sphere_times(
@@ -208,34 +197,6 @@ class _Advance:
         return gap, max(self._plane_bound(mover, placed, start, end), 0.0)
 
 
-class _Penetration:
-    """Collision callback: every placed body penetrated deeper than ``tolerance``.
-
-    Convex pairs use FCL's signed distance (the EPA penetration depth); a mesh pair has no
-    penetration depth in FCL, so any intersection counts (sound: none is missed).
-    """
-
-    def __init__(
-        self, placed: Mapping[int, _Posed], moving: Mapping[int, _Posed], tolerance: float
-    ) -> None:
-        self.placed = placed
-        self.moving = moving
-        self.tolerance = tolerance
-        self.found: set[int] = set()
-
-    def visit(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject, _: Any) -> bool:
-        result = fcl.DistanceResult()
-        depth = fcl.distance(o1, o2, _SIGNED, result)
-        placed = self.placed.get(id(result.o1)) or self.placed[id(result.o2)]
-        mover = self.moving.get(id(result.o1)) or self.moving[id(result.o2)]
-        if mover.part.convex and placed.part.convex:
-            if depth < -self.tolerance:
-                self.found.add(placed.index)
-        elif depth <= 0.0 and fcl.collide(o1, o2) > 0:
-            self.found.add(placed.index)
-        return False
-
-
 @dataclass
 class _Probes:
     """Candidates posed where their paths enter the engine's bound, and the (moving part,
@@ -301,10 +262,8 @@ class ExactScene(Scene):
     """Placed bodies as FCL objects (method in the module docstring)."""
 
     def __init__(self) -> None:
-        self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._unit: float | None = None
         self._parts: list[_Posed] = []
-        self._by_geometry: dict[int, _Posed] = {}
         self._bodies = GrowingRows((4,))  # centre x, y, z and bounding radius of each body
         # Centre, radius, body index and inner radius of each part.
         self._spheres = GrowingRows((6,))
@@ -337,10 +296,8 @@ class ExactScene(Scene):
         if self._unit is None:
             self._unit = placement.scale * body.radius / _SCENE_RADIUS
         index = len(self)
-        # The geometry of the moving body just placed is reused, then dropped from the
-        # mover cache, so that every placed geometry object belongs to one body only.
-        mover = self._movers.pop((body, placement.scale), None)
-        parts = mover.parts if mover is not None else body.build(placement.scale / self._unit)
+        # Bodies of one shape and size share their FCL geometry (the moving body's).
+        parts = self._mover(body, placement.scale).parts
         translation = placement.translation / self._unit
         transform = fcl.Transform(placement.rotation, translation)
         posed = [
@@ -354,9 +311,6 @@ class ExactScene(Scene):
             for p in parts
         ]
         self._parts.extend(posed)
-        self._by_geometry.update((id(p.part.geometry), p) for p in posed)
-        self._manager.registerObjects([p.obj for p in posed])
-        self._manager.setup()
         self._bodies.append([*translation, placement.scale * body.radius / self._unit])
         for p in posed:
             self._spheres.append([*p.centre, p.part.radius, index, p.part.inner_radius])
@@ -552,14 +506,30 @@ class ExactScene(Scene):
         self, body: ExactBody, placement: Placement, tolerance: float
     ) -> tuple[int, ...]:
         """Scene indices of the bodies that ``body`` at ``placement`` penetrates by more
-        than ``tolerance`` (convex parts: FCL signed distance below −tolerance; meshes:
-        any intersection)."""
+        than ``tolerance`` (convex parts: FCL signed distance below −tolerance, the EPA
+        penetration depth; a mesh pair has no penetration depth in FCL, so any
+        intersection counts: sound, none is missed). Every part pair whose bounding
+        spheres meet is tested."""
         if len(self) == 0:
             return ()
         unit = self._unit
         assert unit is not None
         mover = self._mover(body, placement.scale)
-        mover.place(placement.rotation, placement.translation / unit)
-        search = _Penetration(self._by_geometry, mover.by_geometry, tolerance / unit)
-        mover.collide(self._manager, search.visit)
-        return tuple(sorted(search.found))
+        moving = mover.place(placement.rotation, placement.translation / unit)
+        spheres = self._spheres.view()
+        offset = moving[:, None, :] - spheres[None, :, :3]
+        reach = mover.radii[:, None] + spheres[None, :, 3]
+        depth = tolerance / unit
+        found: set[int] = set()
+        for i, k in zip(*np.nonzero(np.einsum("mkj,mkj->mk", offset, offset) <= reach * reach),
+                        strict=True):  # fmt: skip
+            posed, placed = mover.posed[i], self._parts[k]
+            if placed.index in found:
+                continue
+            gap = fcl.distance(posed.obj, placed.obj, _SIGNED, fcl.DistanceResult())
+            if posed.part.convex and placed.part.convex:
+                if gap < -depth:
+                    found.add(placed.index)
+            elif gap <= 0.0 and fcl.collide(posed.obj, placed.obj) > 0:
+                found.add(placed.index)
+        return tuple(sorted(found))
