@@ -37,9 +37,9 @@ and the sphere bounds of :mod:`scarlet_exact.cone`; those bounds, and a GJK inte
 test where a candidate's path enters the engine's bound, settle every candidate that
 misses or cannot win, so that the search above runs only for the few that may win.
 
-Bodies of one shape and size share their FCL geometry (it is built once, at the first
-query of that size); :meth:`ExactScene.overlapping` tests every part pair whose bounding
-spheres meet.
+Bodies of one shape and size share their FCL geometry: it is built at the first query
+of that size and kept once a body of that size is placed. :meth:`ExactScene.overlapping`
+tests every part pair whose bounding spheres meet.
 """
 
 from __future__ import annotations
@@ -268,6 +268,8 @@ class ExactScene(Scene):
         # Centre, radius, body index and inner radius of each part.
         self._spheres = GrowingRows((6,))
         self._movers: OrderedDict[tuple[ExactBody, float], _Mover] = OrderedDict()
+        # The geometry of each shape and size placed (held by its bodies anyway).
+        self._placed_geometry: dict[tuple[ExactBody, float], list[Part]] = {}
 
     def __len__(self) -> int:
         return len(self._bodies)
@@ -278,12 +280,14 @@ class ExactScene(Scene):
         return self._unit
 
     def _mover(self, body: ExactBody, scale: float) -> _Mover:
-        """FCL objects of ``body`` at ``scale`` (kept for the next queries of the same)."""
+        """FCL objects of ``body`` at ``scale`` (kept for the next queries of the same);
+        the geometry of a placed body of that shape and size if there is one."""
         assert self._unit is not None
         key = (body, float(scale))
         mover = self._movers.get(key)
         if mover is None:
-            mover = _Mover(body.build(scale / self._unit))
+            parts = self._placed_geometry.get(key) or body.build(scale / self._unit)
+            mover = _Mover(parts)
             self._movers[key] = mover
             if len(self._movers) > _MOVING_CACHE:
                 self._movers.popitem(last=False)
@@ -298,6 +302,7 @@ class ExactScene(Scene):
         index = len(self)
         # Bodies of one shape and size share their FCL geometry (the moving body's).
         parts = self._mover(body, placement.scale).parts
+        self._placed_geometry.setdefault((body, float(placement.scale)), parts)
         translation = placement.translation / self._unit
         transform = fcl.Transform(placement.rotation, translation)
         posed = [
