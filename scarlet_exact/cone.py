@@ -102,12 +102,17 @@ class ConeBounds:
         count = len(origins)
         centres, radii, inner, body_radius = moving
         placed, placed_radii, placed_inner, owner = parts
-        # Broad phase: which bodies each candidate's swept bounding sphere meets.
-        offset = origins[:, None, :] - bodies[None, :, :3]
-        along = np.einsum("mbj,mbj->mb", offset, directions[:, None, :])
-        disc = along * along - (
-            np.einsum("mbj,mbj->mb", offset, offset) - (bodies[None, :, 3] + body_radius) ** 2
+        # Broad phase: which bodies each candidate's swept bounding sphere meets, from
+        # dot products with the body centres (two matrix products, no (M, B, 3) array);
+        # the margin covers their round-off.
+        centres_b = bodies[:, :3]
+        along = np.einsum("mj,mj->m", origins, directions)[:, None] - directions @ centres_b.T
+        square = (
+            np.einsum("mj,mj->m", origins, origins)[:, None]
+            - 2.0 * (origins @ centres_b.T)
+            + np.einsum("bj,bj->b", centres_b, centres_b)[None, :]
         )
+        disc = along * along - (square - (bodies[None, :, 3] + body_radius + margin) ** 2)
         root = np.sqrt(np.maximum(disc, 0.0))
         met = (disc >= 0.0) & (-along + root >= 0.0) & (-along - root <= limit)
         candidate, part = np.nonzero(met[:, owner])

@@ -63,6 +63,8 @@ _SIGNED = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance
 _NEAREST = fcl.DistanceRequest(enable_nearest_points=True)
 #: Unsigned distance: −1 as soon as GJK finds the pair intersecting (no penetration depth).
 _INTERSECTS = fcl.DistanceRequest()
+#: Candidates whose intersection tests are posed at once (in the order they are taken).
+_BLOCK = 32
 #: The result of those tests (never read).
 _RESULT = fcl.DistanceResult()
 #: Bounding radius of the first body added, in scene units.
@@ -206,12 +208,6 @@ class _Probes:
     first: np.ndarray
     moving: np.ndarray
     placed: np.ndarray
-
-    @classmethod
-    def none(cls, count: int) -> _Probes:
-        """No candidate posed."""
-        empty = np.empty(0, dtype=np.int64)
-        return cls(np.zeros((count, 3)), np.zeros(count + 1, dtype=np.int64), empty, empty)
 
     @classmethod
     def of(
@@ -455,36 +451,42 @@ class ExactScene(Scene):
         guess = cone.estimate(2.0 * reach) * unit
         limits = np.zeros(count)
         open_ = np.isfinite(lower)
-        while open_.any():
-            probes = _Probes.none(count)
+        renewed = True
+        while renewed:
+            renewed = False
             if bound is not None:
                 limits = np.broadcast_to(np.asarray(bound(known), dtype=float), (count,))
                 settled = open_ & (upper < limits)
                 travel[settled] = upper[settled]
                 open_ &= ~settled
+            taken = np.flatnonzero(open_)
+            order = taken[np.argsort(limits[taken] - guess[taken], kind="stable")]
+            for block in np.array_split(order, np.arange(_BLOCK, len(order), _BLOCK)):
                 # Those that intersect the aggregate half the tolerance before their path
-                # enters the bound touched before it (tested when their turn comes).
-                probed = np.flatnonzero(open_ & (lower < limits))
+                # enters the bound touched before it.
+                probed = np.sort(block[lower[block] < limits[block]])
                 positions = origins[probed] + (
                     (limits[probed] / unit - 0.5 * tol)[:, None] * directions[probed]
                 )
                 probes = _Probes.of(self, mover, rotations, probed, positions, cone.pairs, count)
-            taken = np.flatnonzero(open_)
-            for i in taken[np.argsort(limits[taken] - guess[taken], kind="stable")].tolist():
-                open_[i] = False
-                if probes.intersect(self, mover, rotations, i):
-                    travel[i] = lower[i]
-                    continue
-                contact = self.first_contact(query.candidate(i), min_travel=float(limits[i]))
-                if contact is None:
-                    known[i] = np.inf
-                    continue
-                travel[i] = contact.travel
-                if contact.travel >= limits[i]:
-                    known[i] = contact.travel
-                    partners[i] = contact.partners
-                    if bound is not None:
-                        break  # a new bound for the rest
+                for i in block.tolist():
+                    open_[i] = False
+                    if probes.intersect(self, mover, rotations, i):
+                        travel[i] = lower[i]
+                        continue
+                    contact = self.first_contact(query.candidate(i), min_travel=float(limits[i]))
+                    if contact is None:
+                        known[i] = np.inf
+                        continue
+                    travel[i] = contact.travel
+                    if contact.travel >= limits[i]:
+                        known[i] = contact.travel
+                        partners[i] = contact.partners
+                        renewed = bound is not None
+                        if renewed:
+                            break  # a new bound for the rest
+                if renewed:
+                    break
         return Contacts(travel, tuple(partners))
 
     @staticmethod
