@@ -7,7 +7,6 @@ import json
 
 import numpy as np
 import pytest
-from exact_support import ELLIPSOID, SPHERE, TOLERANCE, grow
 
 from scarlet.backend.interface import ContactQuery, Scene
 from scarlet.config.build_config import BuildConfig
@@ -20,6 +19,7 @@ from scarlet_exact.backend import ExactBackend
 from scarlet_exact.body import Part
 from scarlet_exact.cone import ConeBounds
 from scarlet_exact.scene import ExactScene
+from tests.support.exact_growth import ELLIPSOID, SPHERE, TOLERANCE, grow
 
 
 @pytest.fixture(scope="module")
