@@ -63,10 +63,14 @@ class ConeBounds:
     upper: np.ndarray
     pairs: tuple[np.ndarray, np.ndarray]
 
-    def parts_of(self, candidate: int) -> np.ndarray:
-        """Indices of the placed parts of the bodies that ``candidate``'s path meets."""
-        first, last = np.searchsorted(self.pairs[0], [candidate, candidate + 1])
-        return self.pairs[1][first:last]
+    def pairs_of(self, which: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The broad-phase pairs of the candidates ``which``: for each pair, the position
+        in ``which`` of its candidate, and its placed part."""
+        first = np.searchsorted(self.pairs[0], which)
+        counts = np.searchsorted(self.pairs[0], which, side="right") - first
+        rows = np.repeat(np.arange(len(which)), counts)
+        offsets = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts)
+        return rows, self.pairs[1][np.repeat(first, counts) + offsets]
 
     @classmethod
     def of(

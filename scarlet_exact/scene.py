@@ -65,6 +65,8 @@ _NEAREST = fcl.DistanceRequest(enable_nearest_points=True)
 _INTERSECTS = fcl.DistanceRequest()
 #: Candidates whose intersection tests are posed at once (in the order they are taken).
 _BLOCK = 32
+#: Bisections of the guessed contact travel that rank the candidates left to search.
+_RANKING_STEPS = 5
 #: The result of those tests (never read).
 _RESULT = fcl.DistanceResult()
 #: Bounding radius of the first body added, in scene units.
@@ -197,61 +199,6 @@ class _Advance:
         if gap < self.tolerance:
             return gap, 0.0
         return gap, max(self._plane_bound(mover, placed, start, end), 0.0)
-
-
-@dataclass
-class _Probes:
-    """Candidates posed where their paths enter the engine's bound, and the (moving part,
-    placed part) pairs of each whose bounding spheres meet there, closest first."""
-
-    positions: np.ndarray
-    first: np.ndarray
-    moving: np.ndarray
-    placed: np.ndarray
-
-    @classmethod
-    def of(
-        cls,
-        scene: ExactScene,
-        mover: _Mover,
-        rotations: np.ndarray,
-        which: np.ndarray,
-        positions: np.ndarray,
-        pairs: tuple[np.ndarray, np.ndarray],
-        count: int,
-    ) -> _Probes:
-        """Pose the candidates ``which`` (sorted) at ``positions``; ``pairs`` are the
-        (candidate, placed part) pairs of the broad phase."""
-        selected = np.isin(pairs[0], which)
-        candidate, parts = pairs[0][selected], pairs[1][selected]
-        posed = np.zeros((count, 3))
-        posed[which] = positions
-        spheres = scene._spheres.view()
-        world = np.einsum("nij,pj->npi", rotations[candidate], mover.local_centres)
-        offset = world + (posed[candidate] - spheres[parts, :3])[:, None, :]
-        reach = mover.radii[None, :] + spheres[parts, 3, None]
-        closeness = np.einsum("npj,npj->np", offset, offset) / (reach * reach)
-        pair, moving = np.nonzero(closeness <= 1.0)
-        order = np.lexsort((closeness[pair, moving], candidate[pair]))
-        pair, moving = pair[order], moving[order]
-        first = np.searchsorted(candidate[pair], np.arange(count + 1))
-        return cls(posed, first, moving, parts[pair])
-
-    def intersect(self, scene: ExactScene, mover: _Mover, rotations: np.ndarray, i: int) -> bool:
-        """Whether candidate ``i``, posed, intersects a convex placed part (GJK's
-        intersection test, one FCL call per pair whose bounding spheres meet)."""
-        span = slice(self.first[i], self.first[i + 1])
-        pose = None
-        for moving, placed in zip(self.moving[span].tolist(), self.placed[span].tolist(),
-                                  strict=True):  # fmt: skip
-            part, other = mover.posed[moving], scene._parts[placed]
-            if not (part.part.convex and other.part.convex):
-                continue
-            pose = pose or fcl.Transform(rotations[i], self.positions[i])
-            part.obj.setTransform(pose)
-            if fcl.distance(part.obj, other.obj, _INTERSECTS, _RESULT) < 0.0:
-                return True
-        return False
 
 
 class ExactScene(Scene):
@@ -448,7 +395,9 @@ class ExactScene(Scene):
         )  # fmt: skip
         known = np.where(np.isfinite(cone.lower), np.nan, np.inf)
         lower, upper = cone.lower * unit, cone.upper * unit
-        guess = cone.estimate(2.0 * reach) * unit
+        estimate = cone.estimate(2.0 * reach)
+        guess = estimate * unit
+        paths = (origins, directions, rotations)
         limits = np.zeros(count)
         open_ = np.isfinite(lower)
         renewed = True
@@ -464,16 +413,20 @@ class ExactScene(Scene):
             for block in np.array_split(order, np.arange(_BLOCK, len(order), _BLOCK)):
                 # Those that intersect the aggregate half the tolerance before their path
                 # enters the bound touched before it.
-                probed = np.sort(block[lower[block] < limits[block]])
-                positions = origins[probed] + (
-                    (limits[probed] / unit - 0.5 * tol)[:, None] * directions[probed]
-                )
-                probes = _Probes.of(self, mover, rotations, probed, positions, cone.pairs, count)
-                for i in block.tolist():
+                clear = limits[block] / unit - 0.5 * tol
+                probed = lower[block] < limits[block]
+                hit = np.zeros(len(block), dtype=bool)
+                hit[probed] = self._intersecting(mover, paths, cone, block[probed],
+                                                 clear[probed])  # fmt: skip
+                travel[block[hit]] = lower[block[hit]]
+                open_[block[hit]] = False
+                left, clear = block[~hit], clear[~hit]
+                if len(left) > 1 and np.isfinite(known).any():
+                    # The rest, ranked by where they first intersect it (bisection).
+                    reached = self._reached(mover, paths, cone, left, clear, estimate[left])
+                    left = left[np.argsort(clear - reached, kind="stable")]
+                for i in left.tolist():
                     open_[i] = False
-                    if probes.intersect(self, mover, rotations, i):
-                        travel[i] = lower[i]
-                        continue
                     contact = self.first_contact(query.candidate(i), min_travel=float(limits[i]))
                     if contact is None:
                         known[i] = np.inf
@@ -488,6 +441,63 @@ class ExactScene(Scene):
                 if renewed:
                     break
         return Contacts(travel, tuple(partners))
+
+    def _intersecting(
+        self,
+        mover: _Mover,
+        paths: tuple[np.ndarray, np.ndarray, np.ndarray],
+        cone: ConeBounds,
+        which: np.ndarray,
+        travels: np.ndarray,
+    ) -> np.ndarray:
+        """Which candidates ``which``, moved by ``travels`` (scene units) along their
+        paths (origins, directions, rotations), intersect a convex placed part of their
+        broad-phase pairs in ``cone`` (GJK's intersection test, one FCL call per part pair whose
+        bounding spheres meet there, closest first)."""
+        origins, directions, rotations = paths
+        found = np.zeros(len(which), dtype=bool)
+        rows, parts = cone.pairs_of(which)
+        positions = origins[which] + travels[:, None] * directions[which]
+        spheres = self._spheres.view()
+        world = np.einsum("nij,pj->npi", rotations[which[rows]], mover.local_centres)
+        offset = world + (positions[rows] - spheres[parts, :3])[:, None, :]
+        reach = mover.radii[None, :] + spheres[parts, 3, None]
+        closeness = np.einsum("npj,npj->np", offset, offset) / (reach * reach)
+        pair, moving = np.nonzero(closeness <= 1.0)
+        order = np.lexsort((closeness[pair, moving], rows[pair]))
+        current, pose = -1, None
+        for r, i, k in zip(rows[pair[order]].tolist(), moving[order].tolist(),
+                           parts[pair[order]].tolist(), strict=True):  # fmt: skip
+            posed, placed = mover.posed[i], self._parts[k]
+            if found[r] or not (posed.part.convex and placed.part.convex):
+                continue
+            if r != current:
+                current, pose = r, fcl.Transform(rotations[which[r]], positions[r])
+            posed.obj.setTransform(pose)
+            found[r] = fcl.distance(posed.obj, placed.obj, _INTERSECTS, _RESULT) < 0.0
+        return found
+
+    def _reached(
+        self,
+        mover: _Mover,
+        paths: tuple[np.ndarray, np.ndarray, np.ndarray],
+        cone: ConeBounds,
+        which: np.ndarray,
+        clear: np.ndarray,
+        guess: np.ndarray,
+    ) -> np.ndarray:
+        """Guessed contact travels (scene units) of the candidates ``which``: where,
+        between ``clear`` (a travel where each does not intersect the aggregate) and
+        ``guess``, each first intersects it, to :data:`_RANKING_STEPS` bisections (a
+        guess: a path may pass a body by; only the order of the searches depends on
+        it)."""
+        low, high = np.maximum(clear, cone.lower[which]), guess.copy()
+        for _ in range(_RANKING_STEPS):
+            middle = 0.5 * (low + high)
+            hit = self._intersecting(mover, paths, cone, which, middle)
+            high = np.where(hit, middle, high)
+            low = np.where(hit, low, middle)
+        return low
 
     @staticmethod
     def _partners(
