@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import fcl
 import numpy as np
 
-from scarlet.shapes.fcl_geometry import convex_geometry, flatten_faces, mesh_geometry
+from scarlet.shapes.fcl_geometry import (
+    convex_geometry,
+    flatten_faces,
+    mesh_geometry,
+    oriented_hull,
+)
 from scarlet.shapes.shape import Shape
 from scarlet_exact.decompose import ConvexParts
 
@@ -26,6 +32,10 @@ class Part:
         Its triangles (outward hull triangles for a convex part).
     convex
         Whether the geometry is a convex part.
+    inner
+        For a convex part, the ``fcl.Convex`` hull of at most :data:`INNER_VERTICES` of
+        its vertices (the part itself if it has no more): it lies inside the part, so two
+        parts whose inner hulls intersect intersect too, and GJK on it is faster.
     centre, radius
         A sphere holding every vertex (bounding-box centre, largest distance from it).
     inner_radius
@@ -38,6 +48,7 @@ class Part:
     vertices: np.ndarray
     triangles: np.ndarray
     convex: bool
+    inner: fcl.CollisionGeometry | None = None
     centre: np.ndarray = field(init=False)
     radius: float = field(init=False)
     inner_radius: float = field(init=False)
@@ -60,6 +71,26 @@ class Part:
         if not valid.any():
             return 0.0
         return max(float((heights[valid] / lengths[valid]).min()), 0.0)
+
+
+#: Vertices of a part's inner hull (:attr:`Part.inner`).
+INNER_VERTICES = 128
+
+
+def spread_vertices(points: np.ndarray, count: int) -> np.ndarray:
+    """Indices of ``count`` of ``points`` spread over them (farthest-point sampling from
+    the point farthest from their mean; all of them if there are no more)."""
+    if len(points) <= count:
+        return np.arange(len(points))
+    chosen = [
+        int(np.argmax(np.einsum("ij,ij->i", points - points.mean(0), points - points.mean(0))))
+    ]
+    gaps = np.einsum("ij,ij->i", points - points[chosen[0]], points - points[chosen[0]])
+    for _ in range(count - 1):
+        chosen.append(int(np.argmax(gaps)))
+        offset = points - points[chosen[-1]]
+        gaps = np.minimum(gaps, np.einsum("ij,ij->i", offset, offset))
+    return np.array(chosen)
 
 
 @dataclass(eq=False)
@@ -100,8 +131,28 @@ class ExactBody:
             triangles = np.asarray(self.shape.mesh.faces, dtype=np.int64)
             return [Part(mesh_geometry(vertices, triangles, source), vertices, triangles, False)]
         built = []
-        for k, (v, t) in enumerate(zip(self.parts.vertices, self.parts.triangles, strict=True)):
+        parts = zip(self.parts.vertices, self.parts.triangles, self._inner_hulls, strict=True)
+        for k, (v, t, (inner_v, inner_t)) in enumerate(parts):
+            name = f"{source} (convex part {k})"
             vertices = factor * v
-            geometry = convex_geometry(vertices, flatten_faces(t), f"{source} (convex part {k})")
-            built.append(Part(geometry, vertices, t, True))
+            geometry = convex_geometry(vertices, flatten_faces(t), name)
+            inner = geometry
+            if inner_v is not None:
+                inner = convex_geometry(factor * inner_v, flatten_faces(inner_t), name)
+            built.append(Part(geometry, vertices, t, True, inner))
         return built
+
+    @cached_property
+    def _inner_hulls(self) -> list[tuple[np.ndarray | None, np.ndarray | None]]:
+        """Vertices and triangles of each part's inner hull at scale 1 (``None`` where the
+        part has at most :data:`INNER_VERTICES` vertices: the part is its own)."""
+        assert self.parts is not None
+        hulls: list[tuple[np.ndarray | None, np.ndarray | None]] = []
+        for k, v in enumerate(self.parts.vertices):
+            if len(v) <= INNER_VERTICES:
+                hulls.append((None, None))
+                continue
+            subset = v[spread_vertices(v, INNER_VERTICES)]
+            vertices, triangles, _ = oriented_hull(subset, f"{self.shape.source} (part {k})")
+            hulls.append((vertices, triangles))
+        return hulls

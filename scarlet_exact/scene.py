@@ -85,9 +85,14 @@ class _Posed:
     translation: np.ndarray
     index: int = -1
     centre: np.ndarray = field(init=False)
+    inner: fcl.CollisionObject | None = field(init=False)
 
     def __post_init__(self) -> None:
         self.move(self.rotation, self.translation)
+        self.inner = None
+        if self.part.inner is not None:
+            pose = fcl.Transform(self.rotation, self.translation)
+            self.inner = fcl.CollisionObject(self.part.inner, pose)
 
     def move(self, rotation: np.ndarray, translation: np.ndarray) -> None:
         """Set the pose of the part (its FCL object is posed by the caller)."""
@@ -452,8 +457,10 @@ class ExactScene(Scene):
     ) -> np.ndarray:
         """Which candidates ``which``, moved by ``travels`` (scene units) along their
         paths (origins, directions, rotations), intersect a convex placed part of their
-        broad-phase pairs in ``cone`` (GJK's intersection test, one FCL call per part pair whose
-        bounding spheres meet there, closest first)."""
+        broad-phase pairs in ``cone``: GJK's intersection test on the parts' inner hulls
+        (:attr:`~scarlet_exact.body.Part.inner`, so that an intersection found is one of
+        the parts), one FCL call per part pair whose bounding spheres meet there, closest
+        first."""
         origins, directions, rotations = paths
         found = np.zeros(len(which), dtype=bool)
         rows, parts = cone.pairs_of(which)
@@ -468,13 +475,14 @@ class ExactScene(Scene):
         current, pose = -1, None
         for r, i, k in zip(rows[pair[order]].tolist(), moving[order].tolist(),
                            parts[pair[order]].tolist(), strict=True):  # fmt: skip
-            posed, placed = mover.posed[i], self._parts[k]
-            if found[r] or not (posed.part.convex and placed.part.convex):
+            # Only convex parts have inner hulls (GJK tests convex pairs only).
+            own, other = mover.posed[i].inner, self._parts[k].inner
+            if found[r] or own is None or other is None:
                 continue
             if r != current:
                 current, pose = r, fcl.Transform(rotations[which[r]], positions[r])
-            posed.obj.setTransform(pose)
-            found[r] = fcl.distance(posed.obj, placed.obj, _INTERSECTS, _RESULT) < 0.0
+            own.setTransform(pose)
+            found[r] = fcl.distance(own, other, _INTERSECTS, _RESULT) < 0.0
         return found
 
     def _reached(

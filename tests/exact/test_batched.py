@@ -13,10 +13,10 @@ from scarlet.config.build_config import BuildConfig
 from scarlet.growth import driver
 from scarlet.growth.driver import SelectionBound
 from scarlet.growth.sampling import cap_directions, rotations
-from scarlet.placements import Placement
+from scarlet.placements import Placement, ShapeSpec
 from scarlet.shapes.shape import load_shape
 from scarlet_exact.backend import ExactBackend
-from scarlet_exact.body import Part
+from scarlet_exact.body import INNER_VERTICES, Part, spread_vertices
 from scarlet_exact.cone import ConeBounds
 from scarlet_exact.scene import ExactScene
 from tests.support.exact_growth import ELLIPSOID, SPHERE, TOLERANCE, grow
@@ -134,3 +134,20 @@ def test_engine_places_exactly_as_the_one_by_one_loop(monkeypatch) -> None:
         assert scene.overlapping(body, placement, TOLERANCE * placement.scale) == ()
         scene.add(body, Placement(placement.shape, placement.scale, placement.rotation,
                                   placement.translation))  # fmt: skip
+
+
+def test_inner_hulls_are_spread_subsets_of_the_parts() -> None:
+    body = ExactBackend().prepare(load_shape(ShapeSpec.of("fine_ash")))
+    part_vertices = body.parts.vertices[0]
+    assert len(part_vertices) > INNER_VERTICES
+    vertices, _ = body._inner_hulls[0]
+    # A hull of part vertices lies inside the (convex) part: sound for intersection.
+    distance = np.linalg.norm(vertices[:, None] - part_vertices[None], axis=2).min(axis=1)
+    assert distance.max() == 0.0
+    assert INNER_VERTICES // 2 < len(vertices) <= INNER_VERTICES
+    # Spread out: as wide as the part along every axis, to a few per cent.
+    extent = np.ptp(vertices, axis=0) / np.ptp(part_vertices, axis=0)
+    assert extent.min() > 0.9
+    assert len(set(spread_vertices(part_vertices, 50).tolist())) == 50
+    part = body.build(2.0)[0]
+    assert part.inner is not None and part.inner is not part.geometry
