@@ -73,11 +73,13 @@ def warm_up() -> None:
         placement_times("EJ15_tight", backend, 3)
 
 
-def measure(sizes: list[int], setups: list[str]) -> dict[str, Any]:
+def measure(sizes: list[int], setups: list[str], names: list[str] | None) -> dict[str, Any]:
     out: dict[str, Any] = {}
     largest = max(sizes)
     for kind in setups:
         for name in SETUPS[kind]:
+            if names and name not in names:
+                continue
             row: dict[str, Any] = {"setup": kind}
             for backend in BACKENDS:
                 times = placement_times(name, backend, largest)
@@ -127,6 +129,8 @@ def main() -> None:
                         help="N at which to report (default 100 1000)")  # fmt: skip
     parser.add_argument("--large", action="store_true", help="also N = 5000 (long)")
     parser.add_argument("--setups", nargs="+", choices=sorted(SETUPS), default=sorted(SETUPS))
+    parser.add_argument("--examples", nargs="+", choices=sorted(sum(SETUPS.values(), ())),
+                        help="only these examples (default: all of the setups)")  # fmt: skip
     parser.add_argument("--json", type=Path, default=None, help="figures file")
     parser.add_argument("--no-plot", action="store_true", help="no plot")
     args = parser.parse_args()
@@ -136,7 +140,7 @@ def main() -> None:
     if args.json is not None:
         figures.path = args.json
     figures["sizes"] = sizes
-    figures["setups"] = measure(sizes, args.setups)
+    figures["setups"] = measure(sizes, args.setups, args.examples)
     figures.save()
     if not args.no_plot:
         plot(figures["setups"], figures.path.with_suffix(".png"))
