@@ -58,17 +58,12 @@ from scarlet.placements import Placement
 from scarlet.shapes.fcl_geometry import mesh_geometry
 from scarlet_exact.body import ExactBody, Part
 from scarlet_exact.cone import ConeBounds, approach_times
+from scarlet_exact.probes import ConeProbes
 
 _SIGNED = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
 _NEAREST = fcl.DistanceRequest(enable_nearest_points=True)
-#: Unsigned distance: −1 as soon as GJK finds the pair intersecting (no penetration depth).
-_INTERSECTS = fcl.DistanceRequest()
 #: Candidates whose intersection tests are posed at once (in the order they are taken).
 _BLOCK = 32
-#: Bisections of the guessed contact travel that rank the candidates left to search.
-_RANKING_STEPS = 5
-#: The result of those tests (never read).
-_RESULT = fcl.DistanceResult()
 #: Bounding radius of the first body added, in scene units.
 _SCENE_RADIUS = 1000.0
 #: Moving bodies whose scaled geometry is kept (the most recent (body, scale) pairs).
@@ -402,7 +397,10 @@ class ExactScene(Scene):
         lower, upper = cone.lower * unit, cone.upper * unit
         estimate = cone.estimate(2.0 * reach)
         guess = estimate * unit
-        paths = (origins, directions, rotations)
+        probes = ConeProbes(
+            cone, (origins, directions, rotations), mover.local_centres, mover.radii,
+            mover.posed, spheres, self._parts,
+        )  # fmt: skip
         limits = np.zeros(count)
         open_ = np.isfinite(lower)
         renewed = True
@@ -421,14 +419,13 @@ class ExactScene(Scene):
                 clear = limits[block] / unit - 0.5 * tol
                 probed = lower[block] < limits[block]
                 hit = np.zeros(len(block), dtype=bool)
-                hit[probed] = self._intersecting(mover, paths, cone, block[probed],
-                                                 clear[probed])  # fmt: skip
+                hit[probed] = probes.intersecting(block[probed], clear[probed])
                 travel[block[hit]] = lower[block[hit]]
                 open_[block[hit]] = False
                 left, clear = block[~hit], clear[~hit]
                 if len(left) > 1 and np.isfinite(known).any():
                     # The rest, ranked by where they first intersect it (bisection).
-                    reached = self._reached(mover, paths, cone, left, clear, estimate[left])
+                    reached = probes.reached(left, clear, estimate[left])
                     left = left[np.argsort(clear - reached, kind="stable")]
                 for i in left.tolist():
                     open_[i] = False
@@ -446,66 +443,6 @@ class ExactScene(Scene):
                 if renewed:
                     break
         return Contacts(travel, tuple(partners))
-
-    def _intersecting(
-        self,
-        mover: _Mover,
-        paths: tuple[np.ndarray, np.ndarray, np.ndarray],
-        cone: ConeBounds,
-        which: np.ndarray,
-        travels: np.ndarray,
-    ) -> np.ndarray:
-        """Which candidates ``which``, moved by ``travels`` (scene units) along their
-        paths (origins, directions, rotations), intersect a convex placed part of their
-        broad-phase pairs in ``cone``: GJK's intersection test on the parts' inner hulls
-        (:attr:`~scarlet_exact.body.Part.inner`, so that an intersection found is one of
-        the parts), one FCL call per part pair whose bounding spheres meet there, closest
-        first."""
-        origins, directions, rotations = paths
-        found = np.zeros(len(which), dtype=bool)
-        rows, parts = cone.pairs_of(which)
-        positions = origins[which] + travels[:, None] * directions[which]
-        spheres = self._spheres.view()
-        world = np.einsum("nij,pj->npi", rotations[which[rows]], mover.local_centres)
-        offset = world + (positions[rows] - spheres[parts, :3])[:, None, :]
-        reach = mover.radii[None, :] + spheres[parts, 3, None]
-        closeness = np.einsum("npj,npj->np", offset, offset) / (reach * reach)
-        pair, moving = np.nonzero(closeness <= 1.0)
-        order = np.lexsort((closeness[pair, moving], rows[pair]))
-        current, pose = -1, None
-        for r, i, k in zip(rows[pair[order]].tolist(), moving[order].tolist(),
-                           parts[pair[order]].tolist(), strict=True):  # fmt: skip
-            # Only convex parts have inner hulls (GJK tests convex pairs only).
-            own, other = mover.posed[i].inner, self._parts[k].inner
-            if found[r] or own is None or other is None:
-                continue
-            if r != current:
-                current, pose = r, fcl.Transform(rotations[which[r]], positions[r])
-            own.setTransform(pose)
-            found[r] = fcl.distance(own, other, _INTERSECTS, _RESULT) < 0.0
-        return found
-
-    def _reached(
-        self,
-        mover: _Mover,
-        paths: tuple[np.ndarray, np.ndarray, np.ndarray],
-        cone: ConeBounds,
-        which: np.ndarray,
-        clear: np.ndarray,
-        guess: np.ndarray,
-    ) -> np.ndarray:
-        """Guessed contact travels (scene units) of the candidates ``which``: where,
-        between ``clear`` (a travel where each does not intersect the aggregate) and
-        ``guess``, each first intersects it, to :data:`_RANKING_STEPS` bisections (a
-        guess: a path may pass a body by; only the order of the searches depends on
-        it)."""
-        low, high = np.maximum(clear, cone.lower[which]), guess.copy()
-        for _ in range(_RANKING_STEPS):
-            middle = 0.5 * (low + high)
-            hit = self._intersecting(mover, paths, cone, which, middle)
-            high = np.where(hit, middle, high)
-            low = np.where(hit, low, middle)
-        return low
 
     @staticmethod
     def _partners(
