@@ -1,5 +1,6 @@
-"""Placement speed of the exact backend against the sphere backend (not a test):
-`python benchmarks/bench_backends.py`.
+"""Placement speed of the exact backend against the sphere backend (not a test).
+
+Run `python benchmarks/bench_backends.py`.
 
 Measures, in one run so that the ratios compare like with like on a loaded machine, the
 placement CPU time per particle (``time.process_time`` around each
@@ -67,8 +68,10 @@ def placement_times(name: str, backend: str, count: int) -> list[float]:
 
 
 def warm_up() -> None:
-    """Pay the process's one-time costs (the compiled kernel's load, imports) outside the
-    clock: a few placements of each backend."""
+    """Pay the process's one-time costs outside the clock.
+
+    A few placements of each backend: the compiled kernel's load, the imports.
+    """
     for backend in BACKENDS:
         placement_times("EJ15_tight", backend, 3)
 

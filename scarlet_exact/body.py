@@ -78,8 +78,11 @@ INNER_VERTICES = 128
 
 
 def spread_vertices(points: np.ndarray, count: int) -> np.ndarray:
-    """Indices of ``count`` of ``points`` spread over them (farthest-point sampling from
-    the point farthest from their mean; all of them if there are no more)."""
+    """Indices of ``count`` of ``points`` spread over them.
+
+    Farthest-point sampling from the point farthest from their mean; all of them if there
+    are no more.
+    """
     if len(points) <= count:
         return np.arange(len(points))
     chosen = [
@@ -111,8 +114,10 @@ class ExactBody:
 
     @property
     def radius(self) -> float:
-        """Bounding radius about the centre of mass at scale 1 (convex parts may poke out
-        of the mesh slightly, so their vertices count too)."""
+        """Bounding radius about the centre of mass at scale 1.
+
+        Convex parts may poke out of the mesh slightly, so their vertices count too.
+        """
         if self.parts is None:
             return self.shape.radius
         return max(self.shape.radius, self.parts.radius)
@@ -144,8 +149,11 @@ class ExactBody:
 
     @cached_property
     def _inner_hulls(self) -> list[tuple[np.ndarray | None, np.ndarray | None]]:
-        """Vertices and triangles of each part's inner hull at scale 1 (``None`` where the
-        part has at most :data:`INNER_VERTICES` vertices: the part is its own)."""
+        """Vertices and triangles of each part's inner hull at scale 1.
+
+        ``None`` where the part has at most :data:`INNER_VERTICES` vertices (the part is
+        its own).
+        """
         assert self.parts is not None
         hulls: list[tuple[np.ndarray | None, np.ndarray | None]] = []
         for k, v in enumerate(self.parts.vertices):

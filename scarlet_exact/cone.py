@@ -25,8 +25,10 @@ import numpy as np
 
 
 def approach_times(offset: np.ndarray, reach: np.ndarray, along: np.ndarray) -> np.ndarray:
-    """Travel along a unit direction before moving sphere centres at ``offset`` from fixed
-    ones come within ``reach`` of them: 0 if already within, ``inf`` if never.
+    """Travel along a unit direction before moving spheres come within reach of fixed ones.
+
+    The moving centres are at ``offset`` from the fixed ones; the travel is 0 if already
+    within ``reach``, ``inf`` if never.
 
     ``offset`` (..., 3) is the moving centre minus the fixed one, ``reach`` (...) the sum
     of the radii (and margin), ``along`` (...) the offset's component along the
@@ -43,8 +45,10 @@ def approach_times(offset: np.ndarray, reach: np.ndarray, along: np.ndarray) -> 
 
 @dataclass(frozen=True)
 class ConeBounds:
-    """Per candidate of one cone (scene units): the travel before which it cannot stop
-    and a travel by which it has stopped.
+    """Per candidate of one cone, bounds on where it stops.
+
+    In scene units: the travel before which it cannot stop and a travel by which it has
+    stopped.
 
     Attributes
     ----------
@@ -64,8 +68,10 @@ class ConeBounds:
     pairs: tuple[np.ndarray, np.ndarray]
 
     def pairs_of(self, which: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The broad-phase pairs of the candidates ``which``: for each pair, the position
-        in ``which`` of its candidate, and its placed part."""
+        """The broad-phase pairs of the candidates ``which``.
+
+        For each pair: the position in ``which`` of its candidate, and its placed part.
+        """
         first = np.searchsorted(self.pairs[0], which)
         counts = np.searchsorted(self.pairs[0], which, side="right") - first
         rows = np.repeat(np.arange(len(which)), counts)
@@ -141,6 +147,8 @@ class ConeBounds:
         return cls(lower, upper, (candidate, part))
 
     def estimate(self, spread: float) -> np.ndarray:
-        """A guess of each candidate's contact travel: its upper bound where known,
-        else its lower bound plus ``spread``."""
+        """A guess of each candidate's contact travel.
+
+        Its upper bound where known, else its lower bound plus ``spread``.
+        """
         return np.where(np.isfinite(self.upper), self.upper, self.lower + spread)

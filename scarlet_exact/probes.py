@@ -63,8 +63,11 @@ class ConeProbes:
     placed: Sequence[HasInner]
 
     def intersecting(self, which: np.ndarray, travels: np.ndarray) -> np.ndarray:
-        """Which candidates ``which``, moved by ``travels`` along their paths, intersect
-        a convex placed part of their broad-phase pairs."""
+        """Which candidates ``which`` intersect the aggregate at ``travels``.
+
+        Moved by ``travels`` along their paths: whether each intersects a convex placed
+        part of its broad-phase pairs.
+        """
         origins, directions, rotations = self.paths
         found = np.zeros(len(which), dtype=bool)
         rows, parts = self.cone.pairs_of(which)
@@ -89,10 +92,12 @@ class ConeProbes:
         return found
 
     def reached(self, which: np.ndarray, clear: np.ndarray, guess: np.ndarray) -> np.ndarray:
-        """Guessed contact travels of the candidates ``which``: where, between ``clear``
-        (a travel where each does not intersect the aggregate) and ``guess``, each first
-        intersects it, to :data:`RANKING_STEPS` bisections (a guess: a path may pass a
-        body by; only the order of the searches depends on it)."""
+        """Guessed contact travels of the candidates ``which``.
+
+        Where, between ``clear`` (a travel where each does not intersect the aggregate)
+        and ``guess``, each first intersects it, to :data:`RANKING_STEPS` bisections (a
+        guess: a path may pass a body by; only the order of the searches depends on it).
+        """
         low, high = np.maximum(clear, self.cone.lower[which]), guess.copy()
         for _ in range(RANKING_STEPS):
             middle = 0.5 * (low + high)

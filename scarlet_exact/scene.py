@@ -14,7 +14,7 @@ motion and h = tolerance/2 the margin every step keeps.
    Before the smallest τ no part can come within h, so the search jumps there directly:
    a long approach costs no FCL call.
 3. *Certified steps.* Pairs are examined in increasing τ. FCL's GJK gives a distance d
-   and nearest points a (moving) and b (placed), hence n = (b − a)/|b − a|. The separation
+   and nearest points a (moving) and b (placed), hence n = (b − a)/‖b − a‖. The separation
    σ of the two convex parts along n — min over placed vertices of x·n minus max over
    moving vertices of x·n — is computed from the vertices, so it does not rely on GJK's
    accuracy: the slab of width σ separates the parts, and after moving by s it is still
@@ -136,8 +136,11 @@ def _sphere_times(
     direction: np.ndarray,
     margin: float,
 ) -> np.ndarray:
-    """Travel (M, K) before each moving sphere comes within ``margin`` of each placed one
-    (0 if it already is, infinite if it never does)."""
+    """Travel before each moving sphere comes within ``margin`` of each placed one.
+
+    Travel (M, K) before each moving sphere comes within ``margin`` of each placed one
+    (0 if it already is, infinite if it never does).
+    """
     offset = moving[:, None, :] - placed[None, :, :]
     reach = moving_radii[:, None] + placed_radii[None, :] + margin
     return approach_times(offset, reach, offset @ direction)
@@ -167,8 +170,11 @@ class _Advance:
     def _plane_bound(
         self, mover: _Posed, placed: _Posed, start: np.ndarray, end: np.ndarray
     ) -> float:
-        """Travel before the slab normal to ``end − start`` between the two parts (from
-        their vertices) narrows to the margin."""
+        """Travel before the slab between the two parts narrows to the margin.
+
+        Travel before the slab normal to ``end − start`` between the two parts (from
+        their vertices) narrows to the margin.
+        """
         offset = end - start
         length = math.sqrt(float(offset @ offset))
         if not length > 0.0:
@@ -183,8 +189,11 @@ class _Advance:
         return (separation - self.margin) / approach
 
     def examine(self, mover: _Posed, placed: _Posed) -> tuple[float, float]:
-        """(distance, certified travel bound) of one pair; the bound is 0 when the
-        distance is below the tolerance."""
+        """(distance, certified travel bound) of one pair.
+
+        The bound is 0 when the
+        distance is below the tolerance.
+        """
         result = fcl.DistanceResult()
         gap = float(fcl.distance(mover.obj, placed.obj, _SIGNED, result))
         if gap < self.tolerance:
@@ -223,8 +232,10 @@ class ExactScene(Scene):
         return self._unit
 
     def _mover(self, body: ExactBody, scale: float) -> _Mover:
-        """FCL objects of ``body`` at ``scale`` (kept for the next queries of the same);
-        the geometry of a placed body of that shape and size if there is one."""
+        """FCL objects of ``body`` at ``scale``, kept for the next queries of the same.
+
+        Their geometry is that of a placed body of that shape and size if there is one.
+        """
         assert self._unit is not None
         key = (body, float(scale))
         mover = self._movers.get(key)
@@ -267,8 +278,11 @@ class ExactScene(Scene):
     def _candidates(
         self, origin: np.ndarray, direction: np.ndarray, reach: float, limit: float
     ) -> np.ndarray:
-        """Indices of the placed parts of every body whose bounding sphere the moving
-        sphere (radius ``reach``) meets within travel [0, limit]."""
+        """Indices of the placed parts the moving sphere may meet within travel [0, limit].
+
+        Indices of the placed parts of every body whose bounding sphere the moving
+        sphere (radius ``reach``) meets within travel [0, limit].
+        """
         bodies = self._bodies.view()
         centres, radii = bodies[:, :3], bodies[:, 3]
         offset = origin - centres
@@ -279,7 +293,9 @@ class ExactScene(Scene):
         return np.flatnonzero(met[self._spheres.view()[:, 4].astype(np.int64)])
 
     def first_contact(self, query: ContactQuery, min_travel: float = 0.0) -> Contact | None:
-        """Translate the query's body from its start along its direction until it first
+        """Translate the query's body along its direction until it first touches.
+
+        Translate the query's body from its start along its direction until it first
         touches (method in the module docstring). A contact before ``min_travel`` is
         returned without its partners (the caller discards it).
 
@@ -351,8 +367,9 @@ class ExactScene(Scene):
         return None
 
     def first_contacts(self, query: ContactQuery, bound: CandidateBound | None = None) -> Contacts:
-        """First contacts of all the candidates of one cone (see
-        :meth:`scarlet.backend.interface.Scene.first_contacts`).
+        """First contacts of all the candidates of one cone.
+
+        See :meth:`scarlet.backend.interface.Scene.first_contacts`.
 
         One broad phase and the sphere bounds of every candidate
         (:class:`~scarlet_exact.cone.ConeBounds`) settle, without FCL, the candidates that
@@ -467,11 +484,13 @@ class ExactScene(Scene):
     def overlapping(
         self, body: ExactBody, placement: Placement, tolerance: float
     ) -> tuple[int, ...]:
-        """Scene indices of the bodies that ``body`` at ``placement`` penetrates by more
-        than ``tolerance`` (convex parts: FCL signed distance below −tolerance, the EPA
-        penetration depth; a mesh pair has no penetration depth in FCL, so any
-        intersection counts: sound, none is missed). Every part pair whose bounding
-        spheres meet is tested."""
+        """Scene indices of the bodies that ``body`` at ``placement`` penetrates.
+
+        Penetrating means by more than ``tolerance``: for convex parts an FCL signed
+        distance below −tolerance (the EPA penetration depth), for meshes any
+        intersection (FCL has no penetration depth for them: sound, none is missed).
+        Every part pair whose bounding spheres meet is tested.
+        """
         if len(self) == 0:
             return ()
         unit = self._unit

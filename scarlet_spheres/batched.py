@@ -37,12 +37,13 @@ Compiled (:mod:`scarlet_spheres.compiled`, when numba is installed)
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from scarlet.backend.interface import CandidateBound, ContactQuery, Contacts
+from scarlet.runtime.jit import AVAILABLE
 from scarlet_spheres.body import SphereBody, moving_spheres
-from scarlet_spheres.compiled import first_impacts
 from scarlet_spheres.contact import analytic_contact
 from scarlet_spheres.impacts import (
     dot_rows,
@@ -85,8 +86,10 @@ class _Pending:
         self.bound = np.concatenate((self.bound, bound[keep]))
 
     def pop(self, threshold: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Remove and return the items of active candidates with bound ≤ their threshold;
-        the items of finished candidates are dropped."""
+        """Remove and return the items of active candidates with bound ≤ their threshold.
+
+        The items of finished candidates are dropped.
+        """
         live = active[self.candidate]
         take = live & (self.bound <= threshold[self.candidate])
         out = (self.candidate[take], *(a[take] for a in self.items))
@@ -101,6 +104,19 @@ class _Pending:
         out = np.full(n, np.inf)
         np.minimum.at(out, self.candidate, self.bound)
         return out
+
+
+def compiled_kernel() -> Any:
+    """The compiled search (:func:`scarlet_spheres.compiled.first_impacts`), or ``None``.
+
+    ``None`` without numba. Its module, and numba with it, is imported on the first
+    batch.
+    """
+    if not AVAILABLE:
+        return None
+    from scarlet_spheres.compiled import first_impacts
+
+    return first_impacts
 
 
 def batched_contacts(
@@ -146,7 +162,7 @@ def batched_contacts(
         directions=given / np.sqrt(dot_rows(given, given))[:, None],
     )
     if compiled is None:
-        compiled = first_impacts is not None
+        compiled = compiled_kernel() is not None
     if not compiled or len(spheres) == 0:
         search = _Search(spheres, query)
         search.run(bound)
@@ -172,7 +188,9 @@ def batched_contacts(
 def compiled_impacts(
     spheres: SphereSet, query: ContactQuery, bound: CandidateBound | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Every candidate's first impact (``inf`` for a miss) by the compiled kernel
+    """Every candidate's first impact by the compiled kernel, and the ones cut early.
+
+    Every candidate's first impact (``inf`` for a miss) by the compiled kernel
     (arguments as for :func:`batched_contacts`, directions unit), and which candidates
     it stopped early as unable to win.
 
@@ -180,6 +198,7 @@ def compiled_impacts(
     the caller's bound, given the exact travels so far, sets the travel under which a
     candidate of the block is stopped as soon as it has an impact there.
     """
+    first_impacts = compiled_kernel()
     if first_impacts is None:
         raise RuntimeError("the compiled kernel needs numba (pip install numba)")
     m = len(query)
@@ -232,8 +251,11 @@ class _Search:
 
     # ------------------------------------------------------------------ rounds
     def run(self, bound: CandidateBound | None) -> None:
-        """Search until every candidate is done; then drop, by the caller's bound, every
-        candidate that cannot win, so that only the others are refined."""
+        """Search until every candidate is done, then drop those that cannot win.
+
+        Search until every candidate is done; then drop, by the caller's bound, every
+        candidate that cannot win, so that only the others are refined.
+        """
         m, tree = self.m, self.tree
         bodies, groups, pairs = _Pending(1), _Pending(1), _Pending(2)
         t = impact_times(

@@ -1,4 +1,4 @@
-"""Validation results: one :class:`Row` per checked number, grouped in :class:`Section`\\ s.
+"""Validation results: one :class:`Row` per checked number, grouped in sections (:class:`Section`).
 
 A row is one (case, backend, envelope, setting) with the expected value, the measured
 value, their difference and the tolerance; ``results.csv`` has one line per row. A row
@@ -64,7 +64,7 @@ class Row:
     tolerance
         Bound on the error (``math.inf`` for a measurement without a claim).
     check
-        ``"abs"`` (|error| ≤ tolerance), ``"upper"`` (error ≤ tolerance, for quantities
+        ``"abs"`` (abs(error) ≤ tolerance), ``"upper"`` (error ≤ tolerance, for quantities
         that may only fall below the reference) or ``"lower"`` (error ≥ −tolerance).
     source
         Where the expected value comes from (shown in the report).

@@ -19,6 +19,7 @@ from scarlet.config.options import REQUIRED, Option, OptionTable
 from scarlet.errors import ConfigError, ShapeError
 from scarlet.placements import ShapeSpec
 from scarlet.printing.target import FDM_MIN_FEATURE_MM, RESIN_MIN_FEATURE_MM, PrintTarget
+from scarlet.settling.options import SETTLING, SettlingConfig, settling_config
 
 SIZE_KINDS = ("max_length", "equivalent_diameter")
 ORDERS = ("random", "sequential")
@@ -41,8 +42,7 @@ def _shape_spec(table: Mapping[str, Any], section: str, base_dir: Path) -> Shape
         raise ConfigError(f"[{section}] shape: give a built-in shape name or a mesh file path")
     params = {k: v for k, v in table.items() if k not in SHAPE_TABLE_KEYS}
     from scarlet.shapes.builtin import is_builtin
-    from scarlet.shapes.reading import shape_file_stat
-    from scarlet.shapes.shape import shape_path
+    from scarlet.shapes.reading import shape_file_stat, shape_path
 
     if not is_builtin(name):
         path = shape_path(ShapeSpec.of(name), base_dir)
@@ -145,6 +145,7 @@ class BuildConfig:
     #: The preset the defaults came from (:mod:`scarlet.config.preset`), or None.
     preset: str | None = None
     print: PrintTarget = field(default_factory=PrintTarget)
+    settling: SettlingConfig = field(default_factory=SettlingConfig)
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], base_dir: str | Path = ".") -> BuildConfig:
@@ -206,10 +207,12 @@ class BuildConfig:
         material = _material_config(_section(doc, "material"))
         output = _output_config(_section(doc, "output"))
         target = print_target(_section(doc, "print"))
+        settling = settling_config(_section(doc, "settling"))
 
         backend_cls = get_backend(placement.backend)
         known_tables = {
-            "core", "coating", "sizes", "placement", "material", "output", "print", "preset"
+            "core", "coating", "sizes", "placement", "material", "output", "print", "preset",
+            "settling",
         }  # fmt: skip
         options: dict[str, dict[str, Any]] = {}
         for name in doc:
@@ -229,7 +232,7 @@ class BuildConfig:
                 f"or a backend name ({', '.join(installed)})"
             )
         config = cls(core, tuple(coating), sizes, placement, material, output, options, base,
-                     preset, target)  # fmt: skip
+                     preset, target, settling)  # fmt: skip
         config.shape_options()  # one shape, one set of per-shape options
         return config
 
@@ -260,6 +263,7 @@ class BuildConfig:
             "material": asdict(self.material),
             "output": asdict(self.output),
             "print": asdict(self.print),
+            "settling": {k: v for k, v in asdict(self.settling).items() if v is not None},
         }
         doc["sizes"]["values"] = list(self.sizes.values)
         if self.placement.direction is not None:
@@ -397,7 +401,7 @@ PLACEMENT = OptionTable(
                   "porosity envelope: 'auto', 'mesh' or a backend name"),
         _declared(PlacementConfig, "max_attempts", int, "cones tried before giving up", low=1),
     ),
-    "The placement algorithm (SPEC §3).",
+    "The placement algorithm (specification §3).",
 )  # fmt: skip
 MATERIAL = OptionTable(
     "[material]",
@@ -457,7 +461,7 @@ PRINT = OptionTable(
     rules=(_feature_below_size,),
 )  # fmt: skip
 #: Every config table, in documentation order.
-TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT, PRINT)
+TABLES = (CORE, COATING, SIZES, PLACEMENT, MATERIAL, OUTPUT, PRINT, SETTLING)
 
 
 def _declared_fields(declared: OptionTable, table: Mapping[str, Any]) -> dict[str, Any]:

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from scarlet.errors import ScarletError
 from scarlet.metrics.envelope import EnvelopePoints, HullTracker
 from scarlet.metrics.fractal import fractal_fit
 from scarlet.placements import Aggregate, Placement, ShapeSpec
@@ -164,12 +165,19 @@ def summary(
             monomer_radius,
         )
     )
+    from scarlet.settling.aggregate import shape_descriptors
+
+    try:
+        out["shape"] = shape_descriptors(aggregate, shapes, growth.hull.points)
+    except ScarletError as exc:  # a flat envelope: no body to describe
+        out["shape"] = None
+        out["warnings"] = [f"no shape descriptors: {exc}"]
     if porosity < 0:
-        out["warnings"] = [
+        out.setdefault("warnings", []).append(
             f"the '{growth.envelope.name}' envelope encloses less than the particles' volume "
             f"(porosity {porosity:.3f}): the representation is too coarse for these shapes; "
             "use more spheres ([spheres] n_spheres) or envelope = 'mesh'"
-        ]
+        )
     return out
 
 

@@ -47,7 +47,7 @@ def view_basis(elevation: float, azimuth: float) -> np.ndarray:
 def rasterise(
     u: np.ndarray, v: np.ndarray, depth: np.ndarray, faces: np.ndarray, size: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Z-buffer scan conversion of front-facing triangles into a ``size``² raster.
+    """Z-buffer scan conversion of front-facing triangles into a ``size`` × ``size`` raster.
 
     Parameters
     ----------

@@ -1,5 +1,6 @@
 """Exact backend, all the candidates of a cone at once: the sphere bounds hold, and the
-engine places exactly what the one-candidate-at-a-time loop places."""
+engine places exactly what the one-candidate-at-a-time loop places.
+"""
 
 from __future__ import annotations
 

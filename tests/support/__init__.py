@@ -1,1 +1,1 @@
-"""Helpers the tests import: file locations and the exact backend's ray growth."""
+"""Helpers the tests import: file locations, exact-backend growth, a dask cluster, faults."""
