@@ -228,8 +228,9 @@ def _scheduler_lost(client: Any, exc: BaseException) -> bool:
 
 @contextlib.contextmanager
 def _quiet_client() -> Iterator[None]:
-    """Keep the Dask client's own error log (tracebacks of a lost connection) off the
-    user's terminal: :func:`run_tasks` reports that in one line.
+    """Keep the Dask client's own error log off the user's terminal.
+
+    Its tracebacks of a lost connection say what :func:`run_tasks` reports in one line.
     """
     logger = logging.getLogger("distributed.client")
     level = logger.level
