@@ -73,9 +73,10 @@ def _fluid_properties(fields: Mapping[str, Any], name: Callable[[str], str]) -> 
             f"{name(conditions[0])} applies to air only (liquids are tabulated at their "
             "data's temperature): remove it, or give the fluid's density and viscosity"
         )
-    if not given:
+    fluid = str(fields.get("fluid", "air"))
+    if not given and fluid.strip().lower() != "air":  # air needs no lookup (nor `fluids`)
         try:
-            named_fluid(str(fields.get("fluid", "air")))
+            named_fluid(fluid)
         except ConfigError as exc:
             return f"{name('fluid')}: {exc}"
     return None
