@@ -13,12 +13,16 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 import trimesh
 
 from scarlet.runtime.jit import AVAILABLE as NUMBA_AVAILABLE
 from tests.support.paths import SHAPES, TEST_DATA
+
+if TYPE_CHECKING:
+    from scarlet_exact.backend import ExactBackend
 
 
 def pytest_runtest_setup(item: pytest.Item) -> None:
@@ -35,6 +39,14 @@ def _private_cache(tmp_path_factory: pytest.TempPathFactory) -> None:
     if "SCARLET_CACHE_DIR" not in os.environ:
         os.environ["SCARLET_CACHE_DIR"] = str(tmp_path_factory.mktemp("scarlet-cache"))
     os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="session")
+def exact_backend() -> ExactBackend:
+    """The exact backend with its default options (the exact and the print tests share it)."""
+    from scarlet_exact.backend import ExactBackend
+
+    return ExactBackend()
 
 
 @pytest.fixture(scope="session")

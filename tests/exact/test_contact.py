@@ -24,13 +24,8 @@ from tests.support.exact_growth import ELLIPSOID, SPHERE, TOLERANCE, close_pairs
 
 
 @pytest.fixture(scope="module")
-def backend() -> ExactBackend:
-    return ExactBackend()
-
-
-@pytest.fixture(scope="module")
-def sphere(backend: ExactBackend):
-    return backend.prepare(load_shape(SPHERE))
+def sphere(exact_backend: ExactBackend):
+    return exact_backend.prepare(load_shape(SPHERE))
 
 
 def _inradius(shape) -> float:
@@ -48,8 +43,8 @@ def test_backend_is_registered() -> None:
     assert get_backend("exact") is ExactBackend
 
 
-def test_head_on_travel_leaves_a_gap_within_the_tolerance(backend, sphere) -> None:
-    scene = _scene_with(backend, sphere)
+def test_head_on_travel_leaves_a_gap_within_the_tolerance(exact_backend, sphere) -> None:
+    scene = _scene_with(exact_backend, sphere)
     tol = 1e-4
     contact = scene.first_contact(
         ContactQuery.one(
@@ -63,8 +58,8 @@ def test_head_on_travel_leaves_a_gap_within_the_tolerance(backend, sphere) -> No
 
 
 @pytest.mark.parametrize("offset", [0.2, 0.55, 0.9])
-def test_oblique_impact_matches_the_analytic_contact(backend, sphere, offset) -> None:
-    scene = _scene_with(backend, sphere)
+def test_oblique_impact_matches_the_analytic_contact(exact_backend, sphere, offset) -> None:
+    scene = _scene_with(exact_backend, sphere)
     tol = 1e-5
     start = np.array([6.0, offset, 0.0])
     contact = scene.first_contact(
@@ -79,8 +74,8 @@ def test_oblique_impact_matches_the_analytic_contact(backend, sphere, offset) ->
     assert contact.travel == pytest.approx(analytic, abs=(1.0 - low) / np.sqrt(1 - offset**2) + tol)
 
 
-def test_a_ray_that_passes_by_is_a_miss(backend, sphere) -> None:
-    scene = _scene_with(backend, sphere)
+def test_a_ray_that_passes_by_is_a_miss(exact_backend, sphere) -> None:
+    scene = _scene_with(exact_backend, sphere)
     start = np.array([6.0, 1.0 + 1e-3, 0.0])
     assert (
         scene.first_contact(
@@ -96,8 +91,8 @@ def test_a_ray_that_passes_by_is_a_miss(backend, sphere) -> None:
     assert short is None
 
 
-def test_empty_scene_has_no_contact(backend, sphere) -> None:
-    scene = backend.new_scene()
+def test_empty_scene_has_no_contact(exact_backend, sphere) -> None:
+    scene = exact_backend.new_scene()
     assert (
         scene.first_contact(
             ContactQuery.one(sphere, 1.0, np.eye(3), np.ones(3), -np.ones(3) / 3**0.5, 5, 1e-4)
@@ -107,8 +102,8 @@ def test_empty_scene_has_no_contact(backend, sphere) -> None:
     assert scene.overlapping(sphere, Placement(SPHERE, 1.0, np.eye(3), np.zeros(3)), 0.0) == ()
 
 
-def test_overlapping_reports_penetration_deeper_than_the_tolerance(backend, sphere) -> None:
-    scene = _scene_with(backend, sphere)
+def test_overlapping_reports_penetration_deeper_than_the_tolerance(exact_backend, sphere) -> None:
+    scene = _scene_with(exact_backend, sphere)
     deep = Placement(SPHERE, 1.0, np.eye(3), [0.9, 0, 0])
     apart = Placement(SPHERE, 1.0, np.eye(3), [1.001, 0, 0])
     assert scene.overlapping(sphere, deep, 0.01) == (0,)
@@ -152,13 +147,15 @@ def _assert_contacts_within_tolerance(aggregate, shapes, meshes, backend) -> Non
             assert min(gaps) < tolerance
 
 
-def test_ellipsoids_on_a_sphere_never_interpenetrate(backend, sphere) -> None:
-    particle = backend.prepare(load_shape(ELLIPSOID))
-    scene = backend.new_scene()
+def test_ellipsoids_on_a_sphere_never_interpenetrate(exact_backend, sphere) -> None:
+    particle = exact_backend.prepare(load_shape(ELLIPSOID))
+    scene = exact_backend.new_scene()
     aggregate = grow(scene, (sphere, 3.0), particle, 40, seed=5, scales=(0.4, 0.8))
     shapes = {SPHERE: sphere.shape, ELLIPSOID: particle.shape}
-    _assert_no_interpenetration(backend, aggregate, shapes)
-    _assert_contacts_within_tolerance(aggregate, shapes, mesh_objects(aggregate, shapes), backend)
+    _assert_no_interpenetration(exact_backend, aggregate, shapes)
+    _assert_contacts_within_tolerance(
+        aggregate, shapes, mesh_objects(aggregate, shapes), exact_backend
+    )
     for k, placement in enumerate(aggregate.particles, start=1):
         others = [i for i in scene.overlapping(particle, placement, 0.0) if i != k]
         assert others == []
@@ -205,15 +202,15 @@ def test_scanned_particle_core_with_convex_parts(particle_stl) -> None:
     _assert_no_interpenetration(backend, aggregate, shapes)
 
 
-def test_same_queries_give_the_same_aggregate(backend, sphere) -> None:
-    particle = backend.prepare(load_shape(ELLIPSOID))
-    first = grow(backend.new_scene(), (sphere, 3.0), particle, 10, seed=2)
-    second = grow(backend.new_scene(), (sphere, 3.0), particle, 10, seed=2)
+def test_same_queries_give_the_same_aggregate(exact_backend, sphere) -> None:
+    particle = exact_backend.prepare(load_shape(ELLIPSOID))
+    first = grow(exact_backend.new_scene(), (sphere, 3.0), particle, 10, seed=2)
+    second = grow(exact_backend.new_scene(), (sphere, 3.0), particle, 10, seed=2)
     assert first.to_json() == second.to_json()
 
 
-def test_start_inside_the_aggregate_is_an_error(backend, sphere) -> None:
-    scene = _scene_with(backend, sphere)
+def test_start_inside_the_aggregate_is_an_error(exact_backend, sphere) -> None:
+    scene = _scene_with(exact_backend, sphere)
     with pytest.raises(BackendError, match="overlaps the aggregate"):
         scene.first_contact(
             ContactQuery.one(

@@ -24,29 +24,28 @@ from scarlet.printing.target import PrintTarget
 from scarlet.printing.tolerances import CROSSING_FRACTION
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet.shapes.shape import load_shape
-from scarlet_exact.backend import ExactBackend
 from tests.support.exact_growth import ELLIPSOID, SPHERE, grow
 from tests.support.paths import TEST_DATA
 
 
 @pytest.fixture(scope="module")
-def backend() -> ExactBackend:
-    return ExactBackend()
-
-
-@pytest.fixture(scope="module")
-def coated(backend):
+def coated(exact_backend):
     """A sphere of diameter 4 coated with 100 ellipsoids, grown by exact first contact."""
-    core, particle = backend.prepare(load_shape(SPHERE)), backend.prepare(load_shape(ELLIPSOID))
-    aggregate = grow(backend.new_scene(), (core, 4.0), particle, 100, seed=21, scales=(0.5, 1.0))
+    core, particle = (
+        exact_backend.prepare(load_shape(SPHERE)),
+        exact_backend.prepare(load_shape(ELLIPSOID)),
+    )
+    aggregate = grow(
+        exact_backend.new_scene(), (core, 4.0), particle, 100, seed=21, scales=(0.5, 1.0)
+    )
     return aggregate, {SPHERE: core.shape, ELLIPSOID: particle.shape}
 
 
 @pytest.fixture(scope="module")
-def touching_pair(backend):
+def touching_pair(exact_backend):
     """Two unit-diameter spheres brought into contact by the scene (gap < 1e-4)."""
-    body = backend.prepare(load_shape(SPHERE))
-    scene = backend.new_scene()
+    body = exact_backend.prepare(load_shape(SPHERE))
+    scene = exact_backend.new_scene()
     core = Placement(SPHERE, 1.0, np.eye(3), np.zeros(3))
     scene.add(body, core)
     start = np.array([5.0, 0.3, 0.0])
@@ -218,11 +217,11 @@ def test_detail_follows_the_print_scale(coated, tmp_path) -> None:
     assert coarse.solid_volume == pytest.approx(fine.solid_volume, rel=0.05)
 
 
-def test_backend_export_writes_the_solid_and_reports(coated, tmp_path, backend) -> None:
+def test_backend_export_writes_the_solid_and_reports(coated, tmp_path, exact_backend) -> None:
     aggregate, shapes = coated
     small = Aggregate(aggregate.core, aggregate.particles[:20])
-    bodies = {spec: backend.prepare(shape) for spec, shape in shapes.items()}
-    facts = backend.export(small, bodies, tmp_path, PrintTarget())
+    bodies = {spec: exact_backend.prepare(shape) for spec, shape in shapes.items()}
+    facts = exact_backend.export(small, bodies, tmp_path, PrintTarget())
     assert set(facts) == {"printable"}
     assert facts["printable"]["n_bodies"] == 1 and facts["printable"]["watertight"]
     assert facts["printable"]["printable"], facts["printable"]["reasons"]
