@@ -139,7 +139,7 @@ def _aggregate_block(
     shapes: Mapping[ShapeSpec, Shape],
     points: np.ndarray,
 ) -> dict[str, Any]:
-    """The aggregate in its own ``[settling]`` fluid.
+    """The aggregate settling in its own ``[settling]`` fluid.
 
     Its envelope's descriptors come from the metrics, or from the mesh envelope for a
     folder written before they existed.
@@ -164,9 +164,9 @@ def _print_block(
     settings: SettlingConfig,
     reynolds: float,
 ) -> dict[str, Any]:
-    """The print in the column's fluid, the size matching ``reynolds``, and a size note.
+    """The print settling in the column's fluid, and the size matching ``reynolds``.
 
-    The print is the mesh solid at ``target``'s size and density; the note says when the
+    The print is the mesh solid at ``target``'s size and density; a note says when the
     matching size is too small to print.
     """
     from scarlet.settling.aggregate import print_settling

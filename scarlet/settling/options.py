@@ -58,7 +58,7 @@ class SettlingConfig:
 
 
 def _fluid_properties(fields: Mapping[str, Any], name: Callable[[str], str]) -> str | None:
-    """What is wrong with the fluid's properties as given, or ``None``.
+    """Check the fluid fields of a ``[settling]`` table together.
 
     Density and viscosity come together; a temperature or pressure is for air only;
     without them the fluid must be one with tabulated properties.
