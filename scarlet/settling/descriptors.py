@@ -16,12 +16,15 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
-from scipy.spatial import ConvexHull, QhullError
 
 from scarlet.errors import ScarletError
+
+if TYPE_CHECKING:
+    import trimesh
+    from scipy.spatial import ConvexHull
 
 #: Rows of the pairwise-distance blocks of the caliper search (memory ~ rows × points).
 _BLOCK_ROWS = 1024
@@ -106,6 +109,8 @@ class Descriptors:
 
 
 def _hull(points: np.ndarray) -> ConvexHull:
+    from scipy.spatial import ConvexHull, QhullError
+
     try:
         return ConvexHull(points)
     except (QhullError, ValueError):
@@ -163,6 +168,8 @@ def principal_extents(points: np.ndarray) -> tuple[float, float, float]:
     projected onto the plane perpendicular to L, and S the extent along the direction
     perpendicular to both.
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     vertices = pts[_hull(pts).vertices]
     i, j, length = farthest_pair(vertices)
@@ -224,6 +231,8 @@ def mean_projected_area(
     area, uncertainty
         In the meshes' unit squared.
     """
+    import trimesh
+
     mesh = trimesh.util.concatenate(list(meshes))
     centre = mesh.bounding_sphere.primitive.center
     radius = float(np.linalg.norm(mesh.vertices - centre, axis=1).max()) * (1.0 + 1e-6)
