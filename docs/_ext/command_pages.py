@@ -28,6 +28,7 @@ GUIDE_PAGES = {
     "backends": ("backends.md", "Writing a collision backend"),
     "config": ("guide/reproducing-and-fitting.md", "Reproducing SCARLET-1.0"),
     "fit": ("guide/reproducing-and-fitting.md#fitting-an-observed-aggregate", "Fitting"),
+    "settle": ("settling.md#the-print-in-a-settling-column-scarlet-settle", "Settling"),
     "sweep": ("guide/sweeps.md", "Ensembles and sweeps"),
     "examples": ("gallery/index.md", "Gallery of the examples"),
     "validate": ("guide/validation.md", "Validation"),
