@@ -15,9 +15,12 @@ import argparse
 from importlib import import_module
 from importlib.metadata import entry_points
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from generated_pages import hidden_toctree, remove_stale, write_if_changed
-from sphinx.application import Sphinx
+
+if TYPE_CHECKING:
+    from sphinx.application import Sphinx
 
 #: The guide page (relative to docs/) that explains a command in prose, where there is one.
 GUIDE_PAGES = {
@@ -33,7 +36,6 @@ GUIDE_PAGES = {
     "examples": ("gallery/index.md", "Gallery of the examples"),
     "validate": ("guide/validation.md", "Validation"),
     "compare": ("guide/validation.md#comparing-the-backends-on-your-own-config", "Validation"),
-    "settle": ("settling.md", "Settling"),
 }
 
 

@@ -18,16 +18,20 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import shutil
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from generated_pages import hidden_toctree, remove_stale, write_if_changed
-from sphinx.application import Sphinx
-from sphinx.util import logging
 
-logger = logging.getLogger(__name__)
+if TYPE_CHECKING:
+    from sphinx.application import Sphinx
+
+# Under "sphinx.", Sphinx shows the messages as its own (and -q silences them); the module
+# imports no Sphinx, so that the tests can use it without the docs extra.
+logger = logging.getLogger(f"sphinx.{__name__}")
 
 #: The override that skips the export in the gallery's builds.
 OVERRIDES = {"output.stl": False}
@@ -79,7 +83,7 @@ def _number(value: float | None, digits: int = 3) -> str:
 
 def metrics_table(doc: dict[str, Any]) -> str:
     """The example's main numbers as a Markdown table."""
-    from scarlet.plotting.figure import length_unit_label
+    from scarlet.config.units import length_unit_label
 
     unit = length_unit_label(doc["config"]["material"]["length_unit"])
     fractal = doc.get("fractal_dimension")

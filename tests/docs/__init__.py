@@ -1,0 +1,1 @@
+"""Tests of the documentation site's page generators (docs/_ext)."""
