@@ -32,7 +32,12 @@ from scarlet.shapes.placed_meshes import write_placed_meshes
 from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.body import SphereBody, moving_spheres, placed_spheres
 from scarlet_spheres.clusters import MovingSpheres, group_spheres
-from scarlet_spheres.contact import analytic_contact, stepping_contact
+from scarlet_spheres.contact import (
+    OUTWARD_STEPS,
+    STEPPING_STARTS,
+    analytic_contact,
+    stepping_contact,
+)
 from scarlet_spheres.packing import sphere_packing
 from scarlet_spheres.sphere_set import SphereSet
 
@@ -51,12 +56,24 @@ class SphereScene(Scene):
         ``"analytic"`` (exact time of impact) or ``"stepping"`` (the paper's search).
     step, fine_step
         δ and δ₂ of the stepping search, as fractions of the particle size.
+    stepping_start, outward_steps
+        Where the stepping search starts and how its outward steps go
+        (:func:`scarlet_spheres.contact.stepping_contact`).
     """
 
-    def __init__(self, contact: str = "analytic", step: float = 0.05, fine_step: float = 5e-4):
+    def __init__(
+        self,
+        contact: str = "analytic",
+        step: float = 0.05,
+        fine_step: float = 5e-4,
+        stepping_start: str = "bounding_sphere",
+        outward_steps: str = "constant",
+    ):
         self.contact = contact
         self.step = step
         self.fine_step = fine_step
+        self.stepping_start = stepping_start
+        self.outward_steps = outward_steps
         self.spheres = SphereSet()
 
     def __len__(self) -> int:
@@ -91,6 +108,9 @@ class SphereScene(Scene):
             size,
             self.step,
             self.fine_step,
+            start=self.stepping_start,
+            outward=self.outward_steps,
+            line_point=query.start,
         )
         return None if result is None else result.contact
 
@@ -152,6 +172,13 @@ class SphereBackend(Backend):
                    rule="must be in (0, 1] (a fraction of the particle size)"),
             Option("fine_step", float, 0.0005, "δ₂, fine outward step of the stepping search "
                    "(at most step)", unit="fraction of size", low=0.0, high=1.0, low_open=True),
+            Option("stepping_start", str, "bounding_sphere", "where the stepping search "
+                   "starts: 1.1 sizes before the body's bounding sphere meets the aggregate, "
+                   "or one size beyond where its centre line leaves the outermost sphere "
+                   "(SCARLET-1.0 as coded)", choices=STEPPING_STARTS),
+            Option("outward_steps", str, "constant", "outward steps of the stepping search: "
+                   "δ₂·size each, or growing m·δ₂·size (SCARLET-1.0 as coded)",
+                   choices=OUTWARD_STEPS),
             Option("envelope_points_per_sphere", int, 768, "points per sphere of the "
                    "'spheres' porosity envelope", low=8, high=100_000,
                    rule="must be an integer in [8, 100000]"),
@@ -201,7 +228,13 @@ class SphereBackend(Backend):
 
     def new_scene(self) -> SphereScene:
         """Return an empty scene using the configured contact mode."""
-        return SphereScene(self.options["contact"], self.options["step"], self.options["fine_step"])
+        return SphereScene(
+            self.options["contact"],
+            self.options["step"],
+            self.options["fine_step"],
+            self.options["stepping_start"],
+            self.options["outward_steps"],
+        )
 
     def envelope_points(self, body: SphereBody, placement: Placement) -> np.ndarray:
         """World points on the body's spheres whose hull is its "spheres" envelope."""

@@ -8,12 +8,24 @@ Analytic first contact (:func:`analytic_contact`)
 
 Stepping (the paper's method, for reproduction and as the benchmark baseline)
     Step inward with growing steps n·δ·size (n = 1, 2, ...) until the clusters overlap,
-    then outward with fine steps of δ₂·size until they are free again (specification §3; the
-    MATLAB code grew the outward steps too, m·δ₂·size, which coarsens the result to the
-    last step taken). Its overlap test
-    compares centre distances with radius sums, so a sphere lying entirely inside
-    another counts as overlapping (the paper's intersection-circle test missed that
-    case).
+    then outward with fine steps of δ₂·size until they are free again (specification §3).
+    Two choices say where the search starts and how it backs out:
+
+    ``start = "bounding_sphere"`` (ours)
+        :data:`PAPER_START_OFFSET` sizes before the body's bounding sphere first meets
+        the aggregate, so the first overlap found is the first contact (to within a step).
+    ``start = "ray_exit"`` (SCARLET-1.0 as coded, ``intersectionLineSphere``)
+        One size beyond the point where the body's centre line leaves the outermost
+        sphere of the aggregate. That start can already overlap parts of the aggregate
+        beside the line; the outward search then ends at a free place a body arriving
+        from far away could not reach.
+    ``outward = "constant"`` (ours) or ``"growing"`` (as coded)
+        Outward steps of δ₂·size, or growing ones, m·δ₂·size at the m-th step, which
+        coarsens the result to the last step taken.
+
+    The overlap test compares centre distances with radius sums, so a sphere lying
+    entirely inside another counts as overlapping (the original's intersection-circle
+    test, ``countIntersections2020``, missed that case; it is not emulated).
 """
 
 from __future__ import annotations
@@ -29,6 +41,10 @@ from scarlet_spheres.sphere_set import SphereSet
 #: The paper starts the stepping search this many particle sizes before the aggregate
 #: (``closet.in_const`` in SCARLET-1.0).
 PAPER_START_OFFSET = 1.1
+#: Where the stepping search starts (see the module docstring).
+STEPPING_STARTS = ("bounding_sphere", "ray_exit")
+#: How its outward steps go: constant δ₂·size, or growing m·δ₂·size.
+OUTWARD_STEPS = ("constant", "growing")
 
 
 @dataclass(frozen=True)
@@ -40,8 +56,9 @@ class SteppingResult:
     contact
         Final position and touching bodies.
     resolution
-        Length of an outward step, δ₂·size: the final gap is below it (unless a coarse
-        inward step jumped over a thin part of the aggregate, the paper's tunnelling).
+        Length of the last outward step (δ₂·size, or m·δ₂·size with growing steps): the
+        final gap is below it (unless a coarse inward step jumped over a thin part of the
+        aggregate, the paper's tunnelling).
     n_tests
         Number of overlap tests made.
     """
@@ -91,6 +108,23 @@ def analytic_contact(
     return Contact(travel=final, partners=tuple(int(p) for p in partners))
 
 
+def ray_exit_travel(scene: SphereSet, point: np.ndarray, direction: np.ndarray) -> float:
+    """Travel from ``point`` along ``direction`` to the first sphere surface of the scene.
+
+    The line ``point + t·direction`` (all t) is cut with every sphere; the result is the
+    smallest entry parameter, i.e. where the line, seen from the other side, leaves the
+    outermost sphere (SCARLET-1.0's ``intersectionLineSphere``). ``inf`` if the line
+    misses every sphere.
+    """
+    offsets = scene.centres - np.asarray(point, dtype=float)
+    along = offsets @ direction
+    chord = scene.radii**2 - (np.einsum("ij,ij->i", offsets, offsets) - along**2)
+    hit = chord >= 0.0
+    if not hit.any():
+        return float("inf")
+    return float((along[hit] - np.sqrt(chord[hit])).min())
+
+
 def stepping_contact(
     scene: SphereSet,
     moving: MovingSpheres,
@@ -99,23 +133,30 @@ def stepping_contact(
     size: float,
     step: float,
     fine_step: float,
+    start: str = "bounding_sphere",
+    outward: str = "constant",
+    line_point: np.ndarray | None = None,
 ) -> SteppingResult | None:
     """First contact by the paper's stepping search (SCARLET-1.0 ``moveObjectInward`` /
     ``moveObjectOutward``).
 
-    The search starts :data:`PAPER_START_OFFSET` particle sizes before the travel at
-    which the body's bounding sphere first meets a sphere of the aggregate (the paper
-    used the point where the body's centre line meets the aggregate, which can jump past
-    obstacles beside that line; a body whose bounding sphere meets nothing misses). It
-    then moves inward by n·``step``·``size`` at the n-th step until the body overlaps, and
-    outward by ``fine_step``·``size`` per step until it is free, so the result lies within
-    ``fine_step``·``size`` outside the exact contact (unless a coarse inward step jumped
-    over a thin part of the aggregate, the paper's tunnelling).
+    With ``start="bounding_sphere"`` the search starts :data:`PAPER_START_OFFSET` particle
+    sizes before the travel at which the body's bounding sphere first meets a sphere of
+    the aggregate (a body whose bounding sphere meets nothing misses); with
+    ``start="ray_exit"`` one size before the travel at which the body's centre line
+    (through ``line_point``) enters the outermost sphere of the aggregate, as the
+    original does (falling back to the bounding-sphere start when the line misses every
+    sphere). It then moves inward by n·``step``·``size`` at the n-th step until the body
+    overlaps, and outward until it is free: by ``fine_step``·``size`` per step
+    (``outward="constant"``, the result lies within one such step outside the exact
+    contact) or by m·``fine_step``·``size`` at the m-th step (``"growing"``, as coded).
+    A coarse inward step can jump over a thin part of the aggregate (the paper's
+    tunnelling).
 
     Parameters
     ----------
     scene, moving
-        The aggregate and the incoming body (at travel 0 it must not overlap).
+        The aggregate and the incoming body.
     max_travel
         Give up (return ``None``) when an inward step goes beyond this travel.
     tolerance
@@ -124,7 +165,14 @@ def stepping_contact(
         Particle size (maximum length) that the steps are relative to.
     step, fine_step
         δ and δ₂ of the paper.
+    start, outward
+        One of :data:`STEPPING_STARTS` and one of :data:`OUTWARD_STEPS`.
+    line_point
+        A point of the body's centre line at travel 0 (its centre of mass); needed for
+        ``start="ray_exit"``.
     """
+    if start not in STEPPING_STARTS or outward not in OUTWARD_STEPS:
+        raise ValueError(f"stepping start {start!r} / outward {outward!r}: unknown")
     n_tests = 0
 
     def overlaps(travel: float) -> bool:
@@ -132,16 +180,22 @@ def stepping_contact(
         n_tests += 1
         return scene.overlaps(moving, travel)
 
-    bound = MovingSpheres(
-        moving.bound_centre[None],
-        np.array([moving.bound_radius]),
-        np.array([0, 1]),
-        moving.direction,
-    )
-    front, _, _ = scene.impact(bound, max_travel, 0.0)
-    if not np.isfinite(front):
-        return None
-    travel = max(front - PAPER_START_OFFSET * size, 0.0)
+    travel = float("inf")
+    if start == "ray_exit":
+        if line_point is None:
+            raise ValueError("start='ray_exit' needs the body's line_point")
+        travel = ray_exit_travel(scene, line_point, moving.direction) - size
+    if not np.isfinite(travel):
+        bound = MovingSpheres(
+            moving.bound_centre[None],
+            np.array([moving.bound_radius]),
+            np.array([0, 1]),
+            moving.direction,
+        )
+        front, _, _ = scene.impact(bound, max_travel, 0.0)
+        if not np.isfinite(front):
+            return None
+        travel = max(front - PAPER_START_OFFSET * size, 0.0)
     count = 1
     while not overlaps(travel):
         travel += count * step * size
@@ -149,9 +203,14 @@ def stepping_contact(
         if travel > max_travel:
             return None
     resolution = fine_step * size
+    count = 1
     while overlaps(travel):
-        travel = max(travel - resolution, 0.0)
-    _, j, _ = scene.close_pairs(moving, travel, max(tolerance, resolution))
+        travel -= count * resolution if outward == "growing" else resolution
+        if start == "bounding_sphere":
+            travel = max(travel, 0.0)
+        count += 1
+    final_step = (count - 1) * resolution if outward == "growing" else resolution
+    _, j, _ = scene.close_pairs(moving, travel, max(tolerance, final_step))
     partners = np.unique(scene.owner[j])
     contact = Contact(travel=travel, partners=tuple(int(p) for p in partners))
-    return SteppingResult(contact=contact, resolution=resolution, n_tests=n_tests)
+    return SteppingResult(contact=contact, resolution=final_step, n_tests=n_tests)

@@ -27,10 +27,19 @@ What ``scarlet-1.0`` sets, and why it is not our default:
 ``spheres.n_candidates = 11``
     The study's loop (``N_iter_max_per_sphere = 10``) evaluates 11 candidate points per
     sphere; ours tries 10.
-``spheres.step = 0.01``, ``spheres.fine_step = 0.0005``
-    The stepping constants δ and δ₂ of the study. Contact stays analytic (the study's
-    stepping finds the same contact to within its step, far slower); set
-    ``spheres.contact = "stepping"`` to use them.
+``spheres.contact = "stepping"``, ``spheres.step = 0.01``, ``spheres.fine_step = 0.0005``
+    The contact search as the figure scripts coded it (δ = 0.01, not the 0.05 of
+    ``source_code/SCARLET_v1.m``), with
+``spheres.stepping_start = "ray_exit"``, ``spheres.outward_steps = "growing"``
+    its start and outward steps: the search starts one size beyond the point where the
+    particle's centre line (from the core's centre of mass) leaves the outermost sphere
+    of the aggregate, steps inward by n·δ·size until it overlaps, then outward by m·δ₂·size
+    until it is free. That start can already overlap parts of the aggregate beside the
+    line, and the outward search then stops at a free place that a particle arriving from
+    far away could not reach: the particles sit deeper, which is what produced the
+    study's numbers (against SCARLET-1.0 run under Octave, 27Sk21 loose moves from 0.806
+    to the original's ≈ 0.77; docs/reproduction.md). Our default keeps true first contact
+    (``contact = "analytic"``).
 per-shape ``[spheres]`` options of the ash ellipsoids
     ``fine_ash``: 15 spheres, started at the centre of mass, 200 candidates per sphere
     (covers 0.456 of the volume); ``coarse_ash``: 30 spheres, started at a random
@@ -71,8 +80,11 @@ PRESETS: dict[str, dict[str, Any]] = {
         "sizes.kind": "equivalent_diameter",
         "spheres.radius_rule": "vertex",
         "spheres.n_candidates": 11,
+        "spheres.contact": "stepping",
         "spheres.step": 0.01,
         "spheres.fine_step": 0.0005,
+        "spheres.stepping_start": "ray_exit",
+        "spheres.outward_steps": "growing",
     },
 }
 

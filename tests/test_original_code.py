@@ -1,0 +1,116 @@
+"""The original SCARLET-1.0 code's measured figures (scarlet_validation.original_code): the
+stored runs and their provenance, a real harness dump, and the agreement criteria."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from scarlet.errors import ScarletError
+from scarlet_validation.original_code import (
+    CASES,
+    RunFigures,
+    agreement,
+    read_dump,
+    read_store,
+    stored_cases,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).resolve().parent / "data"
+PATCH = ROOT / "benchmarks" / "original" / "scarlet-1.0-octave.patch"
+
+
+def test_stored_runs_are_complete_and_consistent() -> None:
+    stored = stored_cases()
+    for name in ("EJ15 loose",):
+        case = stored[name]
+        seeds = [run.seed for run in case.runs]
+        assert len(seeds) >= 10 and len(set(seeds)) == len(seeds)
+        for run in case.runs:
+            assert 0.0 < run.porosity < 1.0
+            assert run.porosity == pytest.approx(1.0 - run.v_int / run.v_ext, abs=1e-12)
+            assert run.wall_s > 0.0
+        summary = case.summary
+        assert summary["porosity"].n == len(seeds)
+        assert summary["porosity"].low <= summary["porosity"].mean <= summary["porosity"].high
+
+
+def test_stored_runs_name_the_patch_and_code_they_ran() -> None:
+    digest = hashlib.sha256(PATCH.read_bytes()).hexdigest()
+    for name, case in stored_cases().items():
+        provenance = case.provenance
+        # Re-measure after changing the patch: the stored figures name the one they ran.
+        assert provenance["patch_sha256"] == digest, name
+        assert provenance["octave"].startswith("7.")
+        assert provenance["settings"] == {
+            "cone_deg": CASES[name].cone,
+            "rays": CASES[name].rays,
+            "euler": CASES[name].euler,
+        }
+        assert len(provenance["original"]["files_sha256"]) == 4
+
+
+def test_stored_d_agg_is_the_volume_equivalent_diameter_of_the_envelope() -> None:
+    doc = read_store()
+    for entry in doc["cases"].values():
+        for run in entry["runs"]:
+            assert run["d_agg_um"] == pytest.approx((6.0 * run["v_ext_um3"] / math.pi) ** (1 / 3))
+
+
+def test_dump_of_the_original_reads_back_its_own_figures() -> None:
+    dump = read_dump(DATA / "original_ej15_loose_seed1.mat")
+    # EJ15 loose, seed 1: the core and 207 coating particles; the core has the stored
+    # 30-sphere coarse filling and every coating particle the 15-sphere fine one.
+    assert dump.n_particles == 208
+    counts = np.bincount(dump.owner)
+    assert counts[0] == 30 and (counts[1:] == 15).all()
+    assert dump.figures.porosity == pytest.approx(0.811359, abs=5e-7)
+    assert dump.particle_volumes.sum() == pytest.approx(dump.figures.v_int, rel=1e-12)
+    assert dump.octave_version == "7.3.0"
+
+
+def test_sampled_envelope_of_the_original_is_below_the_hull_of_its_spheres() -> None:
+    # The original's V_ext is the hull of 10,000 random ray exits from the spheres; the
+    # hull of the spheres themselves (here: 500 points on each sphere) contains it.
+    dump = read_dump(DATA / "original_ej15_loose_seed1.mat")
+    directions = np.random.default_rng(0).normal(size=(500, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    points = (dump.centres[:, None, :] + dump.radii[:, None, None] * directions).reshape(-1, 3)
+    exact = ConvexHull(points).volume
+    assert dump.figures.v_ext < exact
+    # So the original's porosity is lower than the one of its own spheres' hull (0.0064
+    # here: 0.8114 against 0.8177).
+    porosity_exact = 1.0 - dump.figures.v_int / exact
+    assert 0.003 < porosity_exact - dump.figures.porosity < 0.01
+
+
+def test_dump_reader_names_a_bad_file(tmp_path: Path) -> None:
+    bad = tmp_path / "not-a-dump.mat"
+    bad.write_bytes(b"no MAT file")
+    with pytest.raises(ScarletError, match=r"not-a-dump\.mat"):
+        read_dump(bad)
+
+
+def _runs(porosity: list[float], scale: float = 1.0) -> list[RunFigures]:
+    return [RunFigures(i, p, scale * (1.0 - p) * 1e6, scale * 1e6) for i, p in enumerate(porosity)]
+
+
+def test_agreement_criteria() -> None:
+    original = _runs([0.76, 0.77, 0.78, 0.77])
+    same = agreement(_runs([0.765, 0.775, 0.77, 0.77]), original)
+    assert same.ok and abs(same.porosity_gap) < 1e-12
+    # 0.02 higher with tight spreads: beyond max(0.01, 2 combined SE).
+    higher = agreement(_runs([0.79, 0.79, 0.791, 0.789]), original)
+    assert not higher.porosity_ok
+    assert higher.porosity_allowed == pytest.approx(0.01)
+    # An envelope 3 % larger (same solid fraction): D_agg within 2 %, V_int not within 1 %.
+    bigger = agreement(_runs([0.76, 0.77, 0.78, 0.77], scale=1.03), original)
+    assert bigger.d_agg_ok and not bigger.v_int_ok
+    with pytest.raises(ValueError, match="two runs"):
+        agreement(original[:1], original)
