@@ -29,6 +29,7 @@ from scarlet.cache import ArrayCache
 from scarlet.config.options import Option, OptionTable
 from scarlet.errors import ConfigError
 from scarlet.shapes.placed_meshes import write_placed_meshes
+from scarlet.shapes.stored import stored_filling
 from scarlet_spheres.batched import batched_contacts
 from scarlet_spheres.body import SphereBody, moving_spheres, placed_spheres
 from scarlet_spheres.clusters import MovingSpheres, group_spheres
@@ -150,6 +151,10 @@ class SphereBackend(Backend):
     option_table: ClassVar[OptionTable] = OptionTable(
         "[spheres]",
         (
+            Option("filling", str, "packed", "the shape's spheres: packed here (n_spheres, "
+                   "...), or the study's stored filling of its own ash polyhedra (built-in "
+                   'fine_ash / coarse_ash with mesh = "scarlet-1.0")',
+                   choices=("packed", "stored")),
             Option("n_spheres", int, 300, "N_sp, spheres packed per shape (fewer if the solid "
                    "fills up first)", low=1, high=1_000_000, rule="must be an integer in "
                    "[1, 1000000]"),
@@ -204,25 +209,40 @@ class SphereBackend(Backend):
         return ArrayCache("spheres", root=self.cache_root)
 
     def prepare(self, shape: Shape) -> SphereBody:
-        """Pack ``shape`` with spheres (or load the cached packing)."""
-        packing = sphere_packing(
-            shape,
-            n_spheres=self.options["n_spheres"],
-            n_candidates=self.options["n_candidates"],
-            radius_rule=self.options["radius_rule"],
-            outer_only=self.options["outer_only"],
-            cache=self._cache,
-            first_sphere=self.options["first_sphere"],
-            variant=self.options["packing_variant"],
-        )
-        order, group_starts = group_spheres(packing.centres, packing.radii)
+        """Pack ``shape`` with spheres (or load the cached packing, or take the stored
+        filling with ``filling = "stored"``)."""
+        if self.options["filling"] == "stored":
+            stored = stored_filling(shape)
+            if stored is None:
+                raise ConfigError(
+                    f'[spheres] filling = "stored": shape {shape.spec.label} has no stored '
+                    "filling (only the built-in fine_ash and coarse_ash with mesh = "
+                    '"scarlet-1.0" have one); use filling = "packed"'
+                )
+            centres, radii = stored
+            volume_fraction = float((4.0 / 3.0 * np.pi * radii**3).sum() / shape.volume)
+            n_packed = len(radii)
+        else:
+            packing = sphere_packing(
+                shape,
+                n_spheres=self.options["n_spheres"],
+                n_candidates=self.options["n_candidates"],
+                radius_rule=self.options["radius_rule"],
+                outer_only=self.options["outer_only"],
+                cache=self._cache,
+                first_sphere=self.options["first_sphere"],
+                variant=self.options["packing_variant"],
+            )
+            centres, radii = packing.centres, packing.radii
+            volume_fraction, n_packed = packing.volume_fraction, packing.n_packed
+        order, group_starts = group_spheres(centres, radii)
         return SphereBody(
             shape=shape,
-            centres=packing.centres[order],
-            radii=packing.radii[order],
+            centres=centres[order],
+            radii=radii[order],
             group_starts=group_starts,
-            volume_fraction=packing.volume_fraction,
-            n_packed=packing.n_packed,
+            volume_fraction=volume_fraction,
+            n_packed=n_packed,
             envelope_points_per_sphere=self.options["envelope_points_per_sphere"],
         )
 

@@ -36,12 +36,14 @@ def test_preset_sets_the_study_defaults_and_explicit_fields_win():
     assert config.sizes.kind == "equivalent_diameter"
     assert config.backend_options["spheres"]["radius_rule"] == "vertex"
     assert config.backend_options["spheres"]["step"] == PRESETS["scarlet-1.0"]["spheres.step"]
-    assert config.core.options["spheres"]["n_spheres"] == 30
-    assert config.coating[0].options["spheres"]["n_spheres"] == 15
+    # The ash shapes are the study's stored polyhedra with their stored fillings.
+    assert config.core.options["spheres"]["filling"] == "stored"
+    assert config.coating[0].options["spheres"]["filling"] == "stored"
+    assert config.core.shape.param_dict["mesh"] == "scarlet-1.0"
     assert config.to_dict()["preset"] == "scarlet-1.0"
-    # A top-level sphere count is explicit too: the preset's per-shape counts give way.
-    config = BuildConfig.from_dict(ash_doc(preset="scarlet-1.0", spheres={"n_spheres": 100}))
-    assert "n_spheres" not in config.core.options["spheres"]
+    # A top-level filling is explicit too: the preset's per-shape fillings give way.
+    config = BuildConfig.from_dict(ash_doc(preset="scarlet-1.0", spheres={"filling": "packed"}))
+    assert "filling" not in config.core.options.get("spheres", {})
     plain = BuildConfig.from_dict(ash_doc())
     assert plain.placement.envelope == "mesh" and plain.core.options == {}
 
@@ -74,8 +76,8 @@ def test_preset_ash_fillings_cover_the_original_fractions():
     bodies = {s.name: b for s, b in grower.bodies.items()}
     assert len(bodies["fine_ash"].radii) == 15 and len(bodies["coarse_ash"].radii) == 30
     # The study's stored fillings (aggr_27_sk21.mat) cover 0.466 and 0.441 of the volumes.
-    assert bodies["fine_ash"].volume_fraction == pytest.approx(0.466, abs=0.02)
-    assert bodies["coarse_ash"].volume_fraction == pytest.approx(0.441, abs=0.02)
+    assert bodies["fine_ash"].volume_fraction == pytest.approx(0.4656, abs=1e-4)
+    assert bodies["coarse_ash"].volume_fraction == pytest.approx(0.4411, abs=1e-4)
     coarse = bodies["coarse_ash"]
     assert np.linalg.norm(coarse.centres, axis=1).min() > 1e-6 * coarse.shape.feret  # off-centre
 
@@ -104,7 +106,7 @@ def test_config_report_names_the_source_of_each_value(tmp_path: Path):
     assert rows["placement.seed"] == (9, "flag")
     assert rows["placement.n_rays"] == (2, "file")
     assert rows["placement.envelope"] == ("spheres", "preset")
-    assert rows["coating.0.spheres.n_spheres"] == (15, "preset")
+    assert rows["coating.0.spheres.filling"] == ("stored", "preset")
     assert rows["placement.cone_aperture_deg"] == (1.0, "default")
     assert rows["preset"] == ("scarlet-1.0", "file")
 

@@ -40,18 +40,14 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     study's numbers (against SCARLET-1.0 run under Octave, 27Sk21 loose moves from 0.806
     to the original's ≈ 0.77; docs/reproduction.md). Our default keeps true first contact
     (``contact = "analytic"``).
-per-shape ``[spheres]`` options of the ash ellipsoids
-    ``fine_ash``: 15 spheres, started at the centre of mass, 200 candidates per sphere
-    (covers 0.456 of the volume); ``coarse_ash``: 30 spheres, started at a random
-    interior point, packing variant 14 (covers 0.444). The study's stored fillings
-    (``aggr_27_sk21.mat``) cover 0.466 (fine, first sphere at the centre) and 0.441
-    (coarse, first sphere 43 µm off the centre); the fine filling's sphere radii are
-    only reached with about 100–200 candidates per sphere on its mesh. A filling with
-    a random first sphere is one random draw whose coverage depends on where that
-    sphere lands: 25 draws for the built-in coarse-ash ellipsoid cover 0.34–0.56 (mean
-    0.41), so the preset names the draw that covers what the study's did (for the
-    built-in shape at its default resolution). Our default packs 300 spheres per shape,
-    starting from the inscribed sphere.
+``mesh = "scarlet-1.0"`` and ``[spheres] filling = "stored"`` for the ash ellipsoids
+    The built-in ``fine_ash`` and ``coarse_ash`` become the study's own stored polyhedra
+    (650 and 578 triangles, from ``aggr_27_sk21.mat``) with the sphere fillings it
+    computed for them (15 spheres covering 0.466 of the fine ash's volume, first sphere
+    at its centre; 30 covering 0.441 of the coarse ash's, first sphere off the centre),
+    instead of our icospheres and packings: the coarse filling decides where the coating
+    sits on the core, and the polyhedra's volumes are the original's V_int. Our default
+    is an icosphere of 5,120 triangles packed with 300 spheres.
 
 Known defects of the original code that the preset does *not* copy: its shape-by-size
 test made every 27Sk21 coating particle a fine-ash ellipsoid (54 of the 750 should be
@@ -88,13 +84,12 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
 }
 
-#: Preset name -> built-in shape name -> backend -> per-shape options.
+#: Preset name -> built-in shape name -> "shape" (the shape's own parameters) or a backend
+#: name -> the values filled in.
 SHAPE_PRESETS: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
     "scarlet-1.0": {
-        "fine_ash": {"spheres": {"n_spheres": 15, "n_candidates": 200}},
-        "coarse_ash": {
-            "spheres": {"n_spheres": 30, "first_sphere": "random", "packing_variant": 14}
-        },
+        "fine_ash": {"shape": {"mesh": "scarlet-1.0"}, "spheres": {"filling": "stored"}},
+        "coarse_ash": {"shape": {"mesh": "scarlet-1.0"}, "spheres": {"filling": "stored"}},
     },
 }
 
@@ -110,8 +105,11 @@ def preset_fills(doc: Mapping[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        Dotted key -> value; empty without a preset. A per-shape option is filled only
-        when neither the shape's sub-table nor the backend's top-level table sets it.
+        Dotted key -> value; empty without a preset. A shape parameter is filled only
+        when the shape table does not set it; a per-shape backend option only when
+        neither the shape's sub-table nor the backend's top-level table sets it. A shape
+        table that sets one of the preset's shape parameters to another value (say
+        ``mesh = "icosphere"``) gets none of the preset's per-shape values.
 
     Raises
     ------
@@ -133,8 +131,16 @@ def preset_fills(doc: Mapping[str, Any]) -> dict[str, Any]:
     for prefix, table in tables:
         if not isinstance(table, Mapping):
             continue
-        for backend, options in SHAPE_PRESETS[name].get(table.get("shape"), {}).items():
+        presets = SHAPE_PRESETS[name].get(table.get("shape"), {})
+        own = presets.get("shape", {})
+        if any(field in table and table[field] != value for field, value in own.items()):
+            continue  # another variant of the shape: the preset's per-shape values are its
+        for backend, options in presets.items():
             for field, value in options.items():
+                if backend == "shape":
+                    if field not in table:
+                        fills[f"{prefix}.{field}"] = value
+                    continue
                 general = f"{backend}.{field}"
                 if lookup(table, general) is None and lookup(doc, general) is None:
                     fills[f"{prefix}.{general}"] = value

@@ -10,7 +10,9 @@ Every built-in is a deterministic, closed, outward-wound triangle mesh:
   exactly, built as the boundary of its voxels (level 3: 36,096 triangles; level 4:
   672,768);
 * ``fine_ash`` and ``coarse_ash`` — the ash ellipsoids of Rossi & Bonadonna (2021),
-  L, I, S = 28.9, 24.0, 11.1 µm and 158.0, 138.7, 116.4 µm.
+  L, I, S = 28.9, 24.0, 11.1 µm and 158.0, 138.7, 116.4 µm; ``mesh = "scarlet-1.0"``
+  gives the study's own stored polyhedra instead (650 and 578 triangles,
+  :mod:`scarlet.shapes.stored`).
 
 Spheres and ellipsoids take ``subdivisions`` (default 4: 5,120 triangles, volume within
 0.22 % of the smooth solid; each step up quadruples the triangles and divides the volume
@@ -33,6 +35,7 @@ import trimesh
 
 from scarlet.config.options import REQUIRED, Option, OptionTable
 from scarlet.errors import ConfigError
+from scarlet.shapes.stored import STORED_MESH, stored_mesh
 
 DEFAULT_SUBDIVISIONS = 4
 MAX_SUBDIVISIONS = 7
@@ -182,9 +185,17 @@ MENGER = _parameters(
     Option("level", int, REQUIRED, "recursion level", low=0, high=MAX_MENGER_LEVEL,
            rule=f"must be an integer from 0 to {MAX_MENGER_LEVEL}"),
 )  # fmt: skip
-FINE_ASH = _parameters("fine_ash", "Ellipsoid of L, I, S = 28.9, 24.0, 11.1 µm.", _SUBDIVISIONS)
+_ASH_MESH = Option(
+    "mesh", str, "icosphere",
+    "the ellipsoid as an icosphere of `subdivisions`, or the study's own stored polyhedron "
+    "(SCARLET-1.0's aggr_27_sk21.mat; `subdivisions` is then not used)",
+    choices=("icosphere", STORED_MESH),
+)  # fmt: skip
+FINE_ASH = _parameters(
+    "fine_ash", "Ellipsoid of L, I, S = 28.9, 24.0, 11.1 µm.", _SUBDIVISIONS, _ASH_MESH
+)
 COARSE_ASH = _parameters(
-    "coarse_ash", "Ellipsoid of L, I, S = 158.0, 138.7, 116.4 µm.", _SUBDIVISIONS
+    "coarse_ash", "Ellipsoid of L, I, S = 158.0, 138.7, 116.4 µm.", _SUBDIVISIONS, _ASH_MESH
 )
 
 
@@ -207,10 +218,14 @@ def _menger(params: Mapping[str, Any]) -> trimesh.Trimesh:
 
 
 def _fine_ash(params: Mapping[str, Any]) -> trimesh.Trimesh:
+    if params["mesh"] == STORED_MESH:
+        return stored_mesh("fine_ash")
     return _ellipsoid_mesh(FINE_ASH_AXES, params["subdivisions"])
 
 
 def _coarse_ash(params: Mapping[str, Any]) -> trimesh.Trimesh:
+    if params["mesh"] == STORED_MESH:
+        return stored_mesh("coarse_ash")
     return _ellipsoid_mesh(COARSE_ASH_AXES, params["subdivisions"])
 
 
