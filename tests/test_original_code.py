@@ -9,9 +9,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.spatial import ConvexHull
 
 from scarlet.errors import ScarletError
+from scarlet_spheres.sampled_envelope import (
+    ray_exit_points,
+    sampled_hull_volume,
+    sphere_hull_volume,
+)
 from scarlet_validation.original_code import (
     CASES,
     RunFigures,
@@ -75,19 +79,40 @@ def test_dump_of_the_original_reads_back_its_own_figures() -> None:
     assert dump.octave_version == "7.3.0"
 
 
-def test_sampled_envelope_of_the_original_is_below_the_hull_of_its_spheres() -> None:
-    # The original's V_ext is the hull of 10,000 random ray exits from the spheres; the
-    # hull of the spheres themselves (here: 500 points on each sphere) contains it.
+def test_original_envelope_is_a_sampled_hull_below_the_hull_of_its_spheres() -> None:
+    # The original's V_ext: the hull of 10,000 random ray exits from its spheres. Our
+    # emulation of it, drawn three times on the original's own final spheres, scatters
+    # around the original's figure; the hull of the spheres themselves contains them all.
     dump = read_dump(DATA / "original_ej15_loose_seed1.mat")
-    directions = np.random.default_rng(0).normal(size=(500, 3))
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    points = (dump.centres[:, None, :] + dump.radii[:, None, None] * directions).reshape(-1, 3)
-    exact = ConvexHull(points).volume
-    assert dump.figures.v_ext < exact
-    # So the original's porosity is lower than the one of its own spheres' hull (0.0064
-    # here: 0.8114 against 0.8177).
+    draws = [
+        sampled_hull_volume(dump.centres, dump.radii, np.random.default_rng(k)) for k in range(3)
+    ]
+    assert np.mean(draws) == pytest.approx(dump.figures.v_ext, rel=0.015)
+    assert np.std(draws) / np.mean(draws) < 0.015
+    exact = sphere_hull_volume(dump.centres, dump.radii)
+    assert max(draws) < exact and dump.figures.v_ext < exact
+    # So the original's porosity is lower than in the hull of its spheres (0.0064 here:
+    # 0.8114 against 0.8177).
     porosity_exact = 1.0 - dump.figures.v_int / exact
     assert 0.003 < porosity_exact - dump.figures.porosity < 0.01
+
+
+def test_sphere_hull_volume_of_two_touching_spheres() -> None:
+    centres = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    exact = 2.0 * np.pi + 4.0 / 3.0 * np.pi  # capsule: cylinder r = 1, h = 2, plus a ball
+    assert sphere_hull_volume(centres, np.ones(2)) == pytest.approx(exact, rel=2e-3)
+
+
+def test_sampled_hull_converges_to_the_hull_of_a_convex_body() -> None:
+    # One sphere: every ray exits on it, so the sampled hull tends to the ball.
+    rng = np.random.default_rng(5)
+    volume = sampled_hull_volume(np.zeros((1, 3)), np.ones(1), rng, n_rays=20_000)
+    assert 0.99 * 4.0 / 3.0 * np.pi < volume < 4.0 / 3.0 * np.pi
+    # A ray from outside every sphere is cast again from the nearest centre.
+    points = ray_exit_points(
+        np.array([[5.0, 0.0, 0.0]]), np.ones(1), np.zeros(3), np.array([[0.0, 1.0, 0.0]])
+    )
+    assert points == pytest.approx(np.array([[5.0, 1.0, 0.0]]))
 
 
 def test_dump_reader_names_a_bad_file(tmp_path: Path) -> None:

@@ -99,6 +99,9 @@ class RunFigures:
         Solid volume and envelope volume.
     wall_s
         Wall time of the run in seconds (``nan`` if unknown).
+    v_spheres, v_sampled
+        Volume of the same aggregate's hull of the spheres (our ``"spheres"``
+        envelope) and of SCARLET-1.0's sampled envelope (``nan`` where not measured).
     """
 
     seed: int
@@ -106,6 +109,16 @@ class RunFigures:
     v_int: float
     v_ext: float
     wall_s: float = math.nan
+    v_spheres: float = math.nan
+    v_sampled: float = math.nan
+
+    def in_envelope(self, envelope: str) -> RunFigures:
+        """The same run measured in ``"spheres"`` (hull of the spheres) or ``"sampled"``
+        (the original's), or ``"own"`` (as it is)."""
+        if envelope == "own":
+            return self
+        volume = {"spheres": self.v_spheres, "sampled": self.v_sampled}[envelope]
+        return RunFigures(self.seed, 1.0 - self.v_int / volume, self.v_int, volume, self.wall_s)
 
     @property
     def d_agg(self) -> float:
@@ -114,7 +127,7 @@ class RunFigures:
 
     def as_dict(self) -> dict[str, float | int]:
         """JSON form (D_agg included for readers of the file)."""
-        return {
+        out: dict[str, float | int] = {
             "seed": self.seed,
             "porosity": self.porosity,
             "d_agg_um": self.d_agg,
@@ -122,6 +135,10 @@ class RunFigures:
             "v_ext_um3": self.v_ext,
             "wall_s": self.wall_s,
         }
+        for key, value in (("v_spheres_um3", self.v_spheres), ("v_sampled_um3", self.v_sampled)):
+            if math.isfinite(value):
+                out[key] = value
+        return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> RunFigures:
@@ -132,6 +149,8 @@ class RunFigures:
             float(data["v_int_um3"]),
             float(data["v_ext_um3"]),
             float(data.get("wall_s", math.nan)),
+            float(data.get("v_spheres_um3", math.nan)),
+            float(data.get("v_sampled_um3", math.nan)),
         )
 
 
@@ -357,3 +376,41 @@ def read_dump(path: str | Path) -> OriginalDump:
         figures=figures,
         octave_version=str(np.asarray(version).ravel()[0]) if version is not None else "",
     )
+
+
+def saved_sphere_list(folder: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Every sphere of a saved sphere-backend build (``scarlet build`` output folder).
+
+    The bodies are prepared again from the build's resolved config (its per-shape
+    options included, e.g. the stored fillings of the preset), so the spheres are the
+    ones the build collided.
+
+    Returns
+    -------
+    (centres, radii)
+        (N, 3) and (N,), in the config's length unit.
+    """
+    from scarlet.backend.registry import get_backend
+    from scarlet.config.build_config import BuildConfig
+    from scarlet.config.shape_options import prepare_bodies
+    from scarlet.evaluate import load_saved
+    from scarlet_spheres.body import placed_spheres
+
+    aggregate, config, shapes = load_saved(folder)
+    if not config:
+        raise ScarletError(f"{folder}: no metrics.json with the build's config")
+    built = BuildConfig.from_dict(config, base_dir=folder)
+    backend = get_backend("spheres")(built.backend_options.get("spheres", {}), None)
+    bodies = prepare_bodies(backend, shapes, built.shape_options())
+    placed = [placed_spheres(bodies[p.shape], p) for p in aggregate.placements]
+    return np.concatenate([c for c, _ in placed]), np.concatenate([r for _, r in placed])
+
+
+def swapped_volumes(
+    centres: np.ndarray, radii: np.ndarray, rng: np.random.Generator
+) -> tuple[float, float]:
+    """A final sphere list's hull-of-spheres volume and one draw of the original's
+    sampled envelope (:mod:`scarlet_spheres.sampled_envelope`)."""
+    from scarlet_spheres.sampled_envelope import sampled_hull_volume, sphere_hull_volume
+
+    return sphere_hull_volume(centres, radii), sampled_hull_volume(centres, radii, rng)

@@ -31,8 +31,11 @@ import platform
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from scarlet import atomic
 from scarlet.errors import ScarletError
@@ -44,14 +47,18 @@ from scarlet_validation.original_code import (
     agreement,
     read_dump,
     read_store,
+    saved_sphere_list,
     store_path,
     summaries,
+    swapped_volumes,
 )
 
 HERE = Path(__file__).resolve().parent
 PATCH = HERE / "scarlet-1.0-octave.patch"
 SHIMS = HERE / "octave"
 EXAMPLES = HERE.parents[1] / "examples"
+ORIGINAL = "original (Octave)"
+OURS = "ours (preset)"
 
 
 def patch_digest() -> str:
@@ -182,7 +189,8 @@ def run_original(args: argparse.Namespace, case: OriginalCase) -> tuple[list[Run
             )
         result = read_dump(dump)
         version = result.octave_version
-        runs.append(result.figures)
+        spheres, _ = swapped_volumes(result.centres, result.radii, np.random.default_rng(seed))
+        runs.append(replace(result.figures, v_spheres=spheres, v_sampled=result.figures.v_ext))
         print(
             f"  seed {seed}: porosity {result.figures.porosity:.6f}, D_agg "
             f"{result.figures.d_agg:.1f} µm, {result.figures.wall_s:.0f} s",
@@ -228,7 +236,24 @@ def run_ours(args: argparse.Namespace, case: OriginalCase) -> list[RunFigures]:
                 *[f"--set={item}" for item in args.set],
             ]
             subprocess.run(command, check=True, preexec_fn=lambda: os.nice(args.nice))
-        runs.append(ours_figures(json.loads(metrics.read_text()), seed))
+        swap = out / "envelope_swap.json"
+        if not swap.exists():
+            centres, radii = saved_sphere_list(out)
+            rng = np.random.default_rng([seed, 2])
+            atomic.write_json(
+                swap,
+                dict(
+                    zip(
+                        ("v_spheres", "v_sampled"),
+                        swapped_volumes(centres, radii, rng),
+                        strict=True,
+                    )
+                ),
+            )
+        own = ours_figures(json.loads(metrics.read_text()), seed)
+        runs.append(
+            replace(own, v_spheres=own.v_ext, v_sampled=json.loads(swap.read_text())["v_sampled"])
+        )
     return runs
 
 
@@ -239,32 +264,41 @@ def ours_figures(metrics: dict[str, Any], seed: int) -> RunFigures:
     return RunFigures(seed, 1.0 - v_int / v_ext, v_int, v_ext, float(metrics["wall_time_s"]))
 
 
+ENVELOPES = {"sampled": "the original's sampled envelope", "spheres": "hull of the spheres"}
+
+
 def table(case: OriginalCase, sides: dict[str, list[RunFigures]]) -> str:
-    """Markdown table of mean ± s.d. of each side, and the agreement verdict."""
+    """Markdown table of mean ± s.d. of each side in both envelopes, and the verdicts."""
     lines = [
         f"### {case.name}",
         "",
-        "| side | runs | porosity | D_agg (µm) | V_int (µm³) | V_ext (µm³) | wall per run (s) |",
-        "|---|---|---|---|---|---|---|",
+        "| side | envelope | runs | porosity | D_agg (µm) | V_int (µm³) | V_ext (µm³) | wall (s) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for side, runs in sides.items():
-        s = summaries(runs)
-        lines.append(
-            f"| {side} | {len(runs)} | {s['porosity'].mean:.3f} ± {s['porosity'].sd:.3f} "
-            f"({s['porosity'].low:.3f}–{s['porosity'].high:.3f}) | {s['d_agg'].mean:.0f} ± "
-            f"{s['d_agg'].sd:.0f} | {s['v_int'].mean:.3g} | {s['v_ext'].mean:.3g} | "
-            f"{s['wall_s'].low:.0f}–{s['wall_s'].high:.0f} |"
-        )
-    if len(sides) == 2 and all(len(r) >= 2 for r in sides.values()):
-        verdict = agreement(sides["ours (preset)"], sides["original (Octave)"])
-        lines += [
-            "",
-            f"Porosity gap {verdict.porosity_gap:+.4f} (allowed ±"
-            f"{verdict.porosity_allowed:.4f}: {'ok' if verdict.porosity_ok else 'NO'}); "
-            f"D_agg ratio {verdict.d_agg_ratio:.3f} ({'ok' if verdict.d_agg_ok else 'NO'}); "
-            f"V_int ratio {verdict.v_int_ratio:.3f} ({'ok' if verdict.v_int_ok else 'NO'}).",
-        ]
-    return "\n".join(lines) + "\n"
+    verdicts = []
+    for envelope, label in ENVELOPES.items():
+        measured = {side: [r.in_envelope(envelope) for r in runs] for side, runs in sides.items()}
+        for side, runs in measured.items():
+            s = summaries(runs)
+            lines.append(
+                f"| {side} | {label} | {len(runs)} | {s['porosity'].mean:.3f} ± "
+                f"{s['porosity'].sd:.3f} ({s['porosity'].low:.3f}–{s['porosity'].high:.3f}) | "
+                f"{s['d_agg'].mean:.0f} ± {s['d_agg'].sd:.0f} | {s['v_int'].mean:.3g} | "
+                f"{s['v_ext'].mean:.3g} | {s['wall_s'].low:.0f}–{s['wall_s'].high:.0f} |"
+            )
+        if len(measured) == 2 and all(len(r) >= 2 for r in measured.values()):
+            v = agreement(measured[OURS], measured[ORIGINAL])
+            verdicts.append(
+                f"In {label}: porosity gap {v.porosity_gap:+.4f} (allowed ±"
+                f"{v.porosity_allowed:.4f}: {_ok(v.porosity_ok)}), D_agg ratio "
+                f"{v.d_agg_ratio:.3f} ({_ok(v.d_agg_ok)}), V_int ratio {v.v_int_ratio:.4f} "
+                f"({_ok(v.v_int_ok)})."
+            )
+    return "\n".join([*lines, "", *verdicts]) + "\n"
+
+
+def _ok(flag: bool) -> str:
+    return "ok" if flag else "NOT within"
 
 
 def store(case: OriginalCase, runs: list[RunFigures], provenance: dict) -> Path:
@@ -308,11 +342,11 @@ def main(argv: list[str] | None = None) -> int:
         sides: dict[str, list[RunFigures]] = {}
         provenance: dict[str, Any] = {}
         if args.original:
-            sides["original (Octave)"], provenance = run_original(args, case)
+            sides[ORIGINAL], provenance = run_original(args, case)
             if args.store:
-                print(f"stored in {store(case, sides['original (Octave)'], provenance)}")
+                print(f"stored in {store(case, sides[ORIGINAL], provenance)}")
         if args.ours:
-            sides["ours (preset)"] = run_ours(args, case)
+            sides[OURS] = run_ours(args, case)
     except ScarletError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
