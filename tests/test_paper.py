@@ -32,3 +32,15 @@ def test_paper_configurations_are_the_study_cases():
             assert [c.shape.name for c in config.coating] == ["fine_ash", "coarse_ash"]
     assert paper._verdict(0.75, (0.73, 0.76)) == "(within the study's range)"
     assert paper._verdict(0.80, (0.71, 0.75)).startswith("(above the study's range by 0.05")
+
+
+def test_paper_table_has_the_original_codes_stored_figures():
+    from scarlet_validation.original_code import stored_cases
+
+    stored = stored_cases()
+    text = paper._original_text(stored, "EJ15 loose")
+    mean = stored["EJ15 loose"].summary["porosity"].mean
+    assert text.startswith(f"{mean:.3f} ± ") and text.endswith(
+        f"({len(stored['EJ15 loose'].runs)} runs)"
+    )
+    assert paper._original_text(stored, "EJ15 tight").startswith("not run")

@@ -7,7 +7,9 @@ radius rule, Z–X–Z orientations, candidate closest to the core), with our de
 envelope, 300 spheres per shape) and with the exact backend (mesh envelope). One more row
 emulates a defect of the original code: its shape-by-size test made every 27Sk21 coating
 particle a fine-ash ellipsoid (54 of the 750 should be coarse ash). The table sets each
-mean beside the study's published value and the measured real aggregate.
+mean beside the study's published value, the original code's own figures (SCARLET-1.0 run
+under GNU Octave by ``benchmarks/original/``, stored in
+:mod:`scarlet_validation.original_code`) and the measured real aggregate.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 from scarlet.config.build_config import read_document
 from scarlet_validation.compare import seeds_for
 from scarlet_validation.context import Context
+from scarlet_validation.original_code import CASES, StoredCase, stored_cases
 from scarlet_validation.report import number
 from scarlet_validation.results import Row, Section
 from scarlet_validation.run_types import EnvelopeChoice, RunRecord, RunSpec, Setting
@@ -75,6 +78,18 @@ def _verdict(value: float, bounds: tuple[float, float]) -> str:
     return f"({side} the study's range by {number(gap, 2)})"
 
 
+def _original_text(original: dict[str, StoredCase], case: str) -> str:
+    """The original code's stored figures of ``case`` (run under Octave), as text."""
+    stored = original.get(case)
+    if stored is None:
+        return "not run (hours per run under Octave)" if case in CASES else "–"
+    s = stored.summary
+    return (
+        f"{number(s['porosity'].mean, 3)} ± {number(s['porosity'].sd, 2)} at "
+        f"{number(s['d_agg'].mean, 3)} µm ({s['porosity'].n} runs)"
+    )
+
+
 def _mean_sd(values: list[float]) -> tuple[float, float]:
     data = np.asarray([v for v in values if np.isfinite(v)], dtype=float)
     if not len(data):
@@ -99,9 +114,10 @@ def run(ctx: Context) -> Section:
     specs.sort(key=lambda spec: spec.group.endswith("[exact]"))
     records = ctx.run(specs, TITLE)
     lines = [
-        "| case | grown with | porosity | D_agg (µm) | study | real aggregate |",
-        "|---|---|---|---|---|---|",
+        "| case | grown with | porosity | D_agg (µm) | study | original code | real aggregate |",
+        "|---|---|---|---|---|---|---|",
     ]
+    original = stored_cases()
     verdicts = []
     for case, method, envelope, _ in cases:
         runs: list[RunRecord] = [r for r in records if r.group == f"paper {case} [{method}]"]
@@ -125,7 +141,7 @@ def run(ctx: Context) -> Section:
         lines.append(
             f"| {case} | {method} ({envelope} envelope) | {number(porosity[0], 3)} ± "
             f"{number(porosity[1], 2)} | {number(size[0], 3)} ± {number(size[1], 2)} | "
-            f"{study_text} | {observed[0]} at {observed[1]} |"
+            f"{study_text} | {_original_text(original, key)} | {observed[0]} at {observed[1]} |"
         )
     section.tables.append("\n".join(lines))
     section.intro += (
