@@ -8,6 +8,9 @@ import pytest
 
 from scarlet.config.build_config import BuildConfig
 from scarlet.errors import ConfigError
+from scarlet.growth.driver import Grower
+from scarlet.placements import ShapeSpec
+from scarlet.shapes.shape import load_shape
 from scarlet_spheres.backend import SphereBackend
 from scarlet_spheres.clusters import MovingSpheres
 from scarlet_spheres.contact import analytic_contact, ray_exit_travel, stepping_contact
@@ -143,3 +146,28 @@ def test_preset_selects_the_search_as_coded_and_our_default_keeps_first_contact(
 def test_unknown_start_rule_is_a_config_error_naming_the_field() -> None:
     with pytest.raises(ConfigError, match="stepping_start"):
         SphereBackend.validate_options({"stepping_start": "from_far"})
+
+
+def test_size_as_gives_a_fine_ash_shape_the_coarse_ash_length() -> None:
+    # SCARLET-1.0's shape test, emulated: a 70 µm particle (equivalent diameter) gets the
+    # coarse-ash maximum length 70·L/d_eq(coarse) but the fine-ash shape.
+    doc = {
+        "core": {"shape": "coarse_ash", "size": 270.0},
+        "coating": [{"shape": "fine_ash", "size_as": "coarse_ash"}],
+        "sizes": {"values": [70.0], "kind": "equivalent_diameter"},
+    }
+    grower = Grower(BuildConfig.from_dict(doc), cache_root=False)
+    arrival = grower.arrivals[0]
+    fine = grower.shapes[arrival.shape]
+    coarse = load_shape(ShapeSpec("coarse_ash"))
+    length = grower.arrival_scale(arrival) * fine.feret
+    assert length == pytest.approx(70.0 * coarse.feret / coarse.equivalent_diameter)
+    # The study's factor (1.14·1.35)^(1/3) = 1.155, to the built-in's rounding of its axes.
+    assert length / 70.0 == pytest.approx((1.14 * 1.35) ** (1 / 3), rel=3e-3)
+    # Without size_as the same size is the fine ash's own: a longer, thinner particle.
+    doc["coating"][0].pop("size_as")
+    plain = Grower(BuildConfig.from_dict(doc), cache_root=False)
+    assert plain.arrival_scale(plain.arrivals[0]) * fine.feret > 1.2 * length
+    doc["coating"][0]["size_as"] = "coarse-ash"
+    with pytest.raises(ConfigError, match=r"size_as.*built-in"):
+        BuildConfig.from_dict(doc)

@@ -27,7 +27,8 @@ def test_paper_configurations_are_the_study_cases():
         assert config.envelope == envelope
         assert config.core.kind == "max_length"  # the study's cores: 270 and 40 µm long
         if "defect" in case:
-            assert [c.shape.name for c in config.coating] == ["fine_ash"]
+            assert [c.shape.name for c in config.coating] == ["fine_ash", "fine_ash"]
+            assert [c.size_as for c in config.coating] == [None, "coarse_ash"]
         elif case.startswith("27Sk21"):
             assert [c.shape.name for c in config.coating] == ["fine_ash", "coarse_ash"]
     assert paper._verdict(0.75, (0.73, 0.76)) == "(within the study's range)"

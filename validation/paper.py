@@ -6,7 +6,8 @@ choices: spheres envelope, 15 spheres per fine-ash and 30 per coarse-ash ellipso
 radius rule, Z–X–Z orientations, candidate closest to the core), with our defaults (mesh
 envelope, 300 spheres per shape) and with the exact backend (mesh envelope). One more row
 emulates a defect of the original code: its shape-by-size test made every 27Sk21 coating
-particle a fine-ash ellipsoid (54 of the 750 should be coarse ash). The table sets each
+particle a fine-ash ellipsoid (54 of the 750 should be coarse ash), those of 63 µm and
+more at the coarse-ash length (``[[coating]] size_as``). The table sets each
 mean beside the study's published value, the original code's own figures (SCARLET-1.0 run
 under GNU Octave by ``benchmarks/original/``, stored in
 :mod:`scarlet_validation.original_code`) and the measured real aggregate.
@@ -52,7 +53,12 @@ def _document(ctx: Context, example: str, method: str, all_fine: bool) -> dict[s
         doc.setdefault("placement", {})["envelope"] = "mesh"
         doc["spheres"] = {"n_spheres": 300}
     if all_fine:
-        doc["coating"] = [{"shape": "fine_ash"}]
+        # SCARLET-1.0's shape test: every particle the fine-ash shape, those ≥ 63 µm at
+        # the coarse-ash length (so with about half their intended volume).
+        doc["coating"] = [
+            {"shape": "fine_ash", "size_range": [0.0, 63.0]},
+            {"shape": "fine_ash", "size_range": [63.0, 1000.0], "size_as": "coarse_ash"},
+        ]
     return doc
 
 

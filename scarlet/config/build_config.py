@@ -72,6 +72,9 @@ class CoatingConfig:
     shape: ShapeSpec
     size_range: tuple[float, float] | None = None
     weight: float = 1.0
+    #: Built-in shape whose proportions turn this entry's sizes into maximum lengths
+    #: (emulates SCARLET-1.0's shape-by-size defect); ``None``: the entry's own shape.
+    size_as: str | None = None
     #: Per-shape backend options (:mod:`scarlet.config.shape_options`).
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, hash=False)
 
@@ -195,7 +198,9 @@ class BuildConfig:
             spec = _shape_spec(table, section, base)
             fields = _declared_fields(COATING.titled(f"[{section}]"), table)
             coating.append(
-                CoatingConfig(spec, fields["size_range"], fields["weight"], shape_options)
+                CoatingConfig(
+                    spec, fields["size_range"], fields["weight"], fields["size_as"], shape_options
+                )
             )
 
         sizes = _sizes_config(_section(doc, "sizes"), base)
@@ -251,6 +256,7 @@ class BuildConfig:
                     **shape_table(c.shape),
                     **({"size_range": list(c.size_range)} if c.size_range else {}),
                     "weight": c.weight,
+                    **({"size_as": c.size_as} if c.size_as else {}),
                     **{name: dict(opts) for name, opts in c.options.items()},
                 }
                 for c in self.coating
@@ -318,6 +324,12 @@ def _unit_vector(values: list) -> tuple[float, float, float] | None:
     return tuple(float(v) / norm for v in values) if norm > 0 else None  # type: ignore[return-value]
 
 
+def _builtin_name(value: str) -> str | None:
+    from scarlet.shapes.builtin import is_builtin
+
+    return value if is_builtin(value) else None
+
+
 def _size_range(values: list) -> tuple[float, float] | None:
     if (
         len(values) != 2
@@ -350,6 +362,11 @@ COATING = OptionTable(
                   unit="length unit", convert=_size_range, rule="give [lo, hi] with lo < hi"),
         _declared(CoatingConfig, "weight", float, "relative frequency among shapes that fit",
                   low=0.0, low_open=True, rule="must be a positive number"),
+        _declared(CoatingConfig, "size_as", str, "convert this entry's sizes to maximum "
+                  "lengths with another built-in shape's proportions (emulates SCARLET-1.0's "
+                  "shape-by-size defect: its ≥ 63 µm particles got the coarse-ash length and "
+                  "the fine-ash shape)", convert=_builtin_name,
+                  rule="must be the name of a built-in shape"),
     ),
     "One coating shape (repeatable); other keys are parameters of its shape.",
 )  # fmt: skip

@@ -15,7 +15,7 @@ from typing import Any
 from scarlet.errors import ConfigError
 
 #: Keys of a ``[core]`` or ``[[coating]]`` table that are not parameters of its shape.
-SHAPE_TABLE_KEYS = {"shape", "size", "kind", "size_range", "weight"}
+SHAPE_TABLE_KEYS = {"shape", "size", "kind", "size_range", "weight", "size_as"}
 
 
 def lookup(doc: Mapping[str, Any], dotted: str) -> Any:

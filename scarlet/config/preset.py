@@ -50,8 +50,11 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     is an icosphere of 5,120 triangles packed with 300 spheres.
 
 Known defects of the original code that the preset does *not* copy: its shape-by-size
-test made every 27Sk21 coating particle a fine-ash ellipsoid (54 of the 750 should be
-coarse ash; the ``paper`` validation family has a row that emulates it), and its
+test (``if closet.vector_coat_sizes_mu > 63``, on the whole size vector, so always false)
+made every 27Sk21 coating particle a fine-ash ellipsoid, the 54 of 63 µm and more at the
+coarse-ash length (d·(1.14·1.35)^(1/3)) and so with about half their volume; emulate it
+with ``shape = "fine_ash"`` and ``size_as = "coarse_ash"`` in the ≥ 63 µm ``[[coating]]``
+entry (the ``paper`` validation family has that row), and its
 particle-pair script runs with one sphere per particle, which cannot have produced the
 published figure (the preset's pairs use 300).
 """

@@ -76,6 +76,8 @@ class Arrival:
 
     size: float
     shape: ShapeSpec
+    #: Built-in shape whose proportions convert ``size`` (see ``[[coating]] size_as``).
+    size_as: str | None = None
 
 
 def plan_arrivals(
@@ -121,5 +123,5 @@ def plan_arrivals(
         else:
             weights = np.array([c.weight for c in eligible])
             chosen = eligible[int(rng.choice(len(eligible), p=weights / weights.sum()))]
-        arrivals.append(Arrival(float(size), chosen.shape))
+        arrivals.append(Arrival(float(size), chosen.shape, chosen.size_as))
     return arrivals

@@ -227,6 +227,21 @@ class Grower:
         member = int(self.rng.integers(len(self.aggregate)))
         return self.aggregate.placements[member].translation
 
+    def arrival_scale(self, arrival: Arrival) -> float:
+        """Scale factor of ``arrival``'s shape for its size.
+
+        With ``size_as`` (``[[coating]] size_as``) the size is first turned into a maximum
+        length with that built-in shape's proportions (SCARLET-1.0's shape-by-size defect:
+        a coarse-ash length on a fine-ash shape), then the shape is scaled to that length.
+        """
+        shape = self.shapes[arrival.shape]
+        kind = self.config.sizes.kind
+        if arrival.size_as is None:
+            return shape.scale_for(arrival.size, kind)
+        reference = load_shape(ShapeSpec(arrival.size_as))
+        length = reference.scale_for(arrival.size, kind) * reference.feret
+        return shape.scale_for(length, "max_length")
+
     def place_next(self) -> Placement:
         """Place the next arriving particle and fix it in the aggregate.
 
@@ -239,7 +254,7 @@ class Grower:
         arrival = self.arrivals[self.n_placed]
         shape = self.shapes[arrival.shape]
         body = self.bodies[arrival.shape]
-        scale = shape.scale_for(arrival.size, self.config.sizes.kind)
+        scale = self.arrival_scale(arrival)
         tolerance = p.contact_tolerance * shape.feret * scale
         particle_radius = shape.radius * scale
         fixed = np.asarray(p.direction) if p.direction is not None else None
