@@ -212,7 +212,7 @@ class SphereBackend(Backend):
         """Pack ``shape`` with spheres (or load the cached packing, or take the stored
         filling with ``filling = "stored"``)."""
         if self.options["filling"] == "stored":
-            stored = stored_filling(shape)
+            stored = stored_filling(shape.spec)
             if stored is None:
                 raise ConfigError(
                     f'[spheres] filling = "stored": shape {shape.spec.label} has no stored '

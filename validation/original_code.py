@@ -393,7 +393,7 @@ def saved_sphere_list(folder: str | Path) -> tuple[np.ndarray, np.ndarray]:
     from scarlet.backend.registry import get_backend
     from scarlet.config.build_config import BuildConfig
     from scarlet.config.shape_options import prepare_bodies
-    from scarlet.evaluate import load_saved
+    from scarlet.output.saved import load_saved
     from scarlet_spheres.body import placed_spheres
 
     aggregate, config, shapes = load_saved(folder)

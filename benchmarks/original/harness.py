@@ -37,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from scarlet import atomic
 from scarlet.errors import ScarletError
+from scarlet.files import atomic
 from scarlet_validation.original_code import (
     CASES,
     STORE_FORMAT,

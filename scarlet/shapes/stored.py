@@ -12,13 +12,11 @@ from __future__ import annotations
 
 from functools import cache
 from importlib import resources
-from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
 
-if TYPE_CHECKING:
-    from scarlet.shapes.shape import Shape
+from scarlet.placements import ShapeSpec
 
 #: Value of the ash shapes' ``mesh`` parameter that selects the stored polyhedron.
 STORED_MESH = "scarlet-1.0"
@@ -41,18 +39,19 @@ def stored_mesh(name: str) -> trimesh.Trimesh:
     )
 
 
-def stored_filling(shape: Shape) -> tuple[np.ndarray, np.ndarray] | None:
-    """The study's sphere filling of ``shape``, in the shape's centred frame.
+def stored_filling(spec: ShapeSpec) -> tuple[np.ndarray, np.ndarray] | None:
+    """The study's sphere filling of the shape ``spec`` names, in the loaded shape's
+    centred frame (``load_shape`` moves the centre of mass to the origin).
 
     Returns
     -------
     (centres, radii) or None
-        (N, 3) centres and (N,) radii when ``shape`` is one of the stored polyhedra
+        (N, 3) centres and (N,) radii when ``spec`` is one of the stored polyhedra
         (built-in ``fine_ash`` / ``coarse_ash`` with ``mesh = "scarlet-1.0"``), else
         ``None``.
     """
-    name = shape.spec.name
-    if name not in STORED_SHAPES or shape.spec.param_dict.get("mesh") != STORED_MESH:
+    name = spec.name
+    if name not in STORED_SHAPES or spec.param_dict.get("mesh") != STORED_MESH:
         return None
     data = _stored(name)
     # load_shape moved the polyhedron's centre of mass to the origin: move the spheres too.

@@ -27,18 +27,18 @@ def test_stored_polyhedron_and_filling(name: str) -> None:
     # coarser inscribed one, a little smaller.
     icosphere = load_shape(ShapeSpec(name))
     assert 0.95 < shape.volume / icosphere.volume < 1.0
-    centres, radii = stored_filling(shape)
+    centres, radii = stored_filling(shape.spec)
     assert len(radii) == n_spheres
     assert (4.0 / 3.0 * np.pi * radii**3).sum() / shape.volume == pytest.approx(fraction, abs=1e-4)
     # Every stored sphere has its centre inside the polyhedron (in the centred frame).
     assert shape.mesh.contains(centres).all()
-    assert stored_filling(icosphere) is None
+    assert stored_filling(icosphere.spec) is None
 
 
 def test_stored_filling_is_the_sphere_body() -> None:
     shape = load_shape(ShapeSpec("fine_ash", (("mesh", "scarlet-1.0"),)))
     body = SphereBackend({"filling": "stored"}, cache_root=False).prepare(shape)
-    centres, radii = stored_filling(shape)
+    centres, radii = stored_filling(shape.spec)
     assert sorted(body.radii) == pytest.approx(sorted(radii))
     assert body.volume_fraction == pytest.approx(0.4656, abs=1e-4)
     assert np.sort(body.centres, axis=0) == pytest.approx(np.sort(centres, axis=0))

@@ -30,6 +30,22 @@ def _single(centre: list[float], radius: float) -> MovingSpheres:
     return MovingSpheres(np.array([centre]), np.array([radius]), np.array([0, 1]), -X)
 
 
+def _as_coded(scene: SphereSet, moving: MovingSpheres, size: float = 2.0):
+    """The search as SCARLET-1.0 coded it, δ = 0.01, δ₂ = 0.0005, line through the body."""
+    return stepping_contact(
+        scene,
+        moving,
+        100.0,
+        1e-9,
+        size,
+        0.01,
+        0.0005,
+        start="ray_exit",
+        outward="growing",
+        line_point=moving.centres[0],
+    )
+
+
 def test_ray_exit_travel_is_the_first_sphere_entry_of_the_line() -> None:
     scene = _set_of(([0.0, 0.0, 0.0], 1.0), ([-3.0, 0.0, 0.0], 1.5))
     assert ray_exit_travel(scene, np.array([5.0, 0.0, 0.0]), -X) == pytest.approx(4.0)
@@ -83,18 +99,7 @@ def test_as_coded_start_can_land_where_no_arriving_particle_could() -> None:
     assert exact.partners == (1,)
     ours = stepping_contact(scene, moving, 100.0, 1e-9, 2.0, 0.01, 0.0005)
     assert ours.contact.partners == (1,)
-    coded = stepping_contact(
-        scene,
-        moving,
-        100.0,
-        1e-9,
-        2.0,
-        0.01,
-        0.0005,
-        start="ray_exit",
-        outward="growing",
-        line_point=moving.centres[0],
-    )
+    coded = _as_coded(scene, moving)
     assert coded.contact.partners == (0,)
     assert 20.0 - coded.contact.travel == pytest.approx(2.0, abs=coded.resolution)
 
@@ -102,18 +107,7 @@ def test_as_coded_start_can_land_where_no_arriving_particle_could() -> None:
 def test_as_coded_start_falls_back_when_the_line_misses_everything() -> None:
     scene = _set_of(([0.0, 1.5, 0.0], 1.0))
     moving = _single([10.0, 0.0, 0.0], 1.0)
-    coded = stepping_contact(
-        scene,
-        moving,
-        100.0,
-        1e-9,
-        2.0,
-        0.01,
-        0.0005,
-        start="ray_exit",
-        outward="growing",
-        line_point=moving.centres[0],
-    )
+    coded = _as_coded(scene, moving)
     exact = analytic_contact(scene, moving, 100.0, 1e-9)
     assert 0.0 <= exact.travel - coded.contact.travel <= coded.resolution + 1e-12
     with pytest.raises(ValueError, match="line_point"):

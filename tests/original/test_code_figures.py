@@ -24,9 +24,9 @@ from scarlet_validation.original_code import (
     read_store,
     stored_cases,
 )
+from tests.support.paths import ROOT, TEST_DATA
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).resolve().parent / "data"
+DATA = TEST_DATA
 PATCH = ROOT / "benchmarks" / "original" / "scarlet-1.0-octave.patch"
 
 
