@@ -53,6 +53,10 @@ class OriginalCase:
         of the patched script).
     example
         Our example config of the same case (``examples/<example>.toml``).
+    as_ran
+        Config overrides (``--set`` form) that make our example run as the original's
+        script ran, defects included: for 27Sk21 its shape-by-size test gave the
+        ≥ 63 µm particles the fine-ash shape at the coarse-ash length.
     """
 
     name: str
@@ -61,6 +65,7 @@ class OriginalCase:
     rays: int
     euler: int
     example: str
+    as_ran: tuple[str, ...] = ()
 
     @property
     def key(self) -> str:
@@ -78,7 +83,15 @@ class OriginalCase:
 CASES: dict[str, OriginalCase] = {
     case.name: case
     for case in (
-        OriginalCase("27Sk21 loose", "scriptFig16", 1.0, 1, 1, "27Sk21_loose"),
+        OriginalCase(
+            "27Sk21 loose",
+            "scriptFig16",
+            1.0,
+            1,
+            1,
+            "27Sk21_loose",
+            ("coating.1.shape=fine_ash", "coating.1.size_as=coarse_ash"),
+        ),
         OriginalCase("EJ15 loose", "scriptFig17", 1.0, 1, 1, "EJ15_loose"),
         OriginalCase("EJ15 tight", "scriptFig17", 50.0, 30, 10, "EJ15_tight"),
     )

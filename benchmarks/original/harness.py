@@ -14,7 +14,9 @@ settings; no plot of the per-collision curve), puts our Octave stand-ins for MAT
 (``octave/``), and runs each seed in its own ``octave-cli`` process (niced), which dumps
 the final aggregate to ``DIR/dumps``. A dump that exists is kept, so an interrupted run
 resumes. ``--ours`` grows our example of the same case under its preset for the same
-seeds (``scarlet build``). It writes ``DIR/table.md`` (mean ± s.d. of porosity, D_agg,
+seeds (``scarlet build``), as the original ran: with the case's ``as_ran`` overrides
+(27Sk21: the original's shape-by-size defect, ``[[coating]] size_as``) unless
+``--as-intended``. It writes ``DIR/table.md`` (mean ± s.d. of porosity, D_agg,
 V_int, V_ext, wall time, and the agreement verdict) and ``DIR/runs.json`` with the
 provenance; ``--store`` also merges the original's runs into the package data file that
 the ``paper`` family and the tests read (:mod:`scarlet_validation.original_code`).
@@ -214,9 +216,11 @@ def run_original(args: argparse.Namespace, case: OriginalCase) -> tuple[list[Run
 def run_ours(args: argparse.Namespace, case: OriginalCase) -> list[RunFigures]:
     """Our example of the case under its preset, one ``scarlet build`` per seed."""
     config = EXAMPLES / f"{case.example}.toml"
+    overrides = () if args.as_intended else case.as_ran
     runs = []
     for seed in args.seeds:
-        out = args.out / "ours" / case.key / f"seed{seed}"
+        variant = "-as-intended" if args.as_intended and case.as_ran else ""
+        out = args.out / "ours" / f"{case.key}{variant}" / f"seed{seed}"
         metrics = out / "metrics.json"
         if not metrics.exists():
             print(f"ours, {case.name}, seed {seed} ...", flush=True)
@@ -233,7 +237,7 @@ def run_ours(args: argparse.Namespace, case: OriginalCase) -> list[RunFigures]:
                 "--no-progress",
                 "--overwrite",
                 "--set=output.pictures=false",
-                *[f"--set={item}" for item in args.set],
+                *[f"--set={item}" for item in (*args.set, *overrides)],
             ]
             subprocess.run(command, check=True, preexec_fn=lambda: os.nice(args.nice))
         swap = out / "envelope_swap.json"
@@ -333,6 +337,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True, help="work and result folder")
     p.add_argument("--ours", action="store_true", help="also grow our example under its preset")
     p.add_argument("--set", action="append", default=[], help="config override for ours")
+    p.add_argument(
+        "--as-intended",
+        action="store_true",
+        help="grow ours without the "
+        "overrides that emulate the original's defects (the case's as_ran)",
+    )
     p.add_argument("--store", action="store_true", help="store the original's runs")
     p.add_argument("--nice", type=int, default=10, help="niceness of the runs (default 10)")
     args = p.parse_args(argv)
@@ -350,7 +360,13 @@ def main(argv: list[str] | None = None) -> int:
     except ScarletError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    atomic.write_text(args.out / "table.md", table(case, sides))
+    text = table(case, sides)
+    if args.ours and case.as_ran:
+        how = (
+            "as intended" if args.as_intended else "as the original ran: " + ", ".join(case.as_ran)
+        )
+        text += f"\nOurs grown {how}.\n"
+    atomic.write_text(args.out / "table.md", text)
     atomic.write_json(
         args.out / "runs.json",
         {
@@ -359,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
             "sides": {side: [r.as_dict() for r in runs] for side, runs in sides.items()},
         },
     )
-    print(table(case, sides))
+    print(text)
     return 0
 
 

@@ -15,6 +15,8 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     is the hull of the meshes.
 ``placement.orientation = "paper"``
     Z–X–Z Euler angles drawn uniformly, which is not uniform on SO(3); ours is uniform.
+    (The figure scripts draw the body's own spin over half a turn only; for the ash
+    ellipsoids, symmetric under a half turn, that moves only their fillings' spheres.)
 ``placement.select = "core_cm"``, ``placement.apex = "core_cm"``
     The candidate kept is the one closest to the core's centre of mass, cone apex there;
     our default keeps the one closest to the growing aggregate's centre of mass.
@@ -37,9 +39,9 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     until it is free. That start can already overlap parts of the aggregate beside the
     line, and the outward search then stops at a free place that a particle arriving from
     far away could not reach: the particles sit deeper, which is what produced the
-    study's numbers (against SCARLET-1.0 run under Octave, 27Sk21 loose moves from 0.806
-    to the original's ≈ 0.77; docs/reproduction.md). Our default keeps true first contact
-    (``contact = "analytic"``).
+    study's numbers (27Sk21 loose: 0.806 with first contact, 0.777 with the search as
+    coded; the original code run under Octave gives 0.768; docs/reproduction.md). Our
+    default keeps true first contact (``contact = "analytic"``).
 ``mesh = "scarlet-1.0"`` and ``[spheres] filling = "stored"`` for the ash ellipsoids
     The built-in ``fine_ash`` and ``coarse_ash`` become the study's own stored polyhedra
     (650 and 578 triangles, from ``aggr_27_sk21.mat``) with the sphere fillings it
@@ -48,6 +50,11 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     instead of our icospheres and packings: the coarse filling decides where the coating
     sits on the core, and the polyhedra's volumes are the original's V_int. Our default
     is an icosphere of 5,120 triangles packed with 300 spheres.
+
+Not copied either: the original's envelope, the hull of 10,000 random ray exits from
+the spheres' centre of mass (random, and smaller than the hull of the spheres: porosity
+0.006–0.008 lower; :mod:`scarlet_spheres.sampled_envelope` measures it), and its
+overlap test, which misses a sphere lying inside another.
 
 Known defects of the original code that the preset does *not* copy: its shape-by-size
 test (``if closet.vector_coat_sizes_mu > 63``, on the whole size vector, so always false)

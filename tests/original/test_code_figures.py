@@ -139,3 +139,18 @@ def test_agreement_criteria() -> None:
     assert bigger.d_agg_ok and not bigger.v_int_ok
     with pytest.raises(ValueError, match="two runs"):
         agreement(original[:1], original)
+
+
+def test_as_ran_overrides_give_the_original_codes_27sk21_coating() -> None:
+    from scarlet.config.build_config import BuildConfig, read_document
+    from scarlet.config.documents import apply_overrides
+    from tests.support.paths import EXAMPLES
+
+    case = CASES["27Sk21 loose"]
+    doc = read_document(EXAMPLES / f"{case.example}.toml")
+    overrides = dict(item.split("=", 1) for item in case.as_ran)
+    config = BuildConfig.from_dict(apply_overrides(doc, overrides), EXAMPLES)
+    assert [c.shape.name for c in config.coating] == ["fine_ash", "fine_ash"]
+    assert [c.size_as for c in config.coating] == [None, "coarse_ash"]
+    assert config.coating[1].size_range == (63.0, 1000.0)
+    assert CASES["EJ15 loose"].as_ran == ()
