@@ -39,9 +39,10 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     until it is free. That start can already overlap parts of the aggregate beside the
     line, and the outward search then stops at a free place that a particle arriving from
     far away could not reach: the particles sit deeper, which is what produced the
-    study's numbers (27Sk21 loose: 0.806 with first contact, 0.777 with the search as
-    coded; the original code run under Octave gives 0.768; docs/reproduction.md). Our
-    default keeps true first contact (``contact = "analytic"``).
+    study's numbers (27Sk21 loose seed 1: 0.806 at 729 µm with first contact; with the
+    search as coded, and the shape defect emulated, 10 seeds give 0.773 at 660 µm against
+    the original code's 0.765 at 652 µm run under Octave, in its envelope;
+    docs/reproduction.md). Our default keeps true first contact (``contact = "analytic"``).
 ``mesh = "scarlet-1.0"`` and ``[spheres] filling = "stored"`` for the ash ellipsoids
     The built-in ``fine_ash`` and ``coarse_ash`` become the study's own stored polyhedra
     (650 and 578 triangles, from ``aggr_27_sk21.mat``) with the sphere fillings it

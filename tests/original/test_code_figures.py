@@ -32,7 +32,7 @@ PATCH = ROOT / "benchmarks" / "original" / "scarlet-1.0-octave.patch"
 
 def test_stored_runs_are_complete_and_consistent() -> None:
     stored = stored_cases()
-    for name in ("EJ15 loose",):
+    for name in ("27Sk21 loose", "EJ15 loose"):
         case = stored[name]
         seeds = [run.seed for run in case.runs]
         assert len(seeds) >= 10 and len(set(seeds)) == len(seeds)
@@ -43,6 +43,14 @@ def test_stored_runs_are_complete_and_consistent() -> None:
         summary = case.summary
         assert summary["porosity"].n == len(seeds)
         assert summary["porosity"].low <= summary["porosity"].mean <= summary["porosity"].high
+        # Same particles, same meshes: the solid volume hardly depends on the seed (only
+        # where the 1,000-vertex sample of a maximum length misses the longest pair).
+        assert summary["v_int"].sd < 1e-2 * summary["v_int"].mean
+    # The loose cases' sizes: 27Sk21's aggregate is about four times EJ15's.
+    ratio = (
+        stored["27Sk21 loose"].summary["d_agg"].mean / stored["EJ15 loose"].summary["d_agg"].mean
+    )
+    assert 3.0 < ratio < 5.0
 
 
 def test_stored_runs_name_the_patch_and_code_they_ran() -> None:
