@@ -14,7 +14,7 @@ motion and h = tolerance/2 the margin every step keeps.
    Before the smallest τ no part can come within h, so the search jumps there directly:
    a long approach costs no FCL call.
 3. *Certified steps.* Pairs are examined in increasing τ. FCL's GJK gives a distance d
-   and nearest points a (moving) and b (placed), hence n = (b − a)/|b − a|. The separation
+   and nearest points a (moving) and b (placed), hence n = (b − a)/‖b − a‖. The separation
    σ of the two convex parts along n — min over placed vertices of x·n minus max over
    moving vertices of x·n — is computed from the vertices, so it does not rely on GJK's
    accuracy: the slab of width σ separates the parts, and after moving by s it is still
@@ -32,30 +32,38 @@ direction. To keep that rare, all geometry is built in scene units in which the 
 added (the core) has bounding radius 1000; where the certified separation still leaves no
 room to step, the pair's exact distance is recomputed from the hull triangles (FCL BVH).
 
-Placed parts are also kept in an FCL ``DynamicAABBTreeCollisionManager``, which answers
-:meth:`ExactScene.overlapping` for arbitrary placements.
+All the candidates of one cone (:meth:`ExactScene.first_contacts`) share one broad phase
+and the sphere bounds of :mod:`scarlet_exact.cone`; those bounds, and a GJK intersection
+test where a candidate's path enters the engine's bound, settle every candidate that
+misses or cannot win, so that the search above runs only for the few that may win.
+
+Bodies of one shape and size share their FCL geometry: it is built at the first query
+of that size and kept once a body of that size is placed. :meth:`ExactScene.overlapping`
+tests every part pair whose bounding spheres meet.
 """
 
 from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import fcl
 import numpy as np
 
-from scarlet.backend.interface import Contact, ContactQuery, Scene
+from scarlet.backend.interface import CandidateBound, Contact, ContactQuery, Contacts, Scene
 from scarlet.backend.rows import GrowingRows
 from scarlet.errors import BackendError
 from scarlet.placements import Placement
 from scarlet.shapes.fcl_geometry import mesh_geometry
 from scarlet_exact.body import ExactBody, Part
+from scarlet_exact.cone import ConeBounds, approach_times
+from scarlet_exact.probes import ConeProbes
 
 _SIGNED = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
 _NEAREST = fcl.DistanceRequest(enable_nearest_points=True)
+#: Candidates whose intersection tests are posed at once (in the order they are taken).
+_BLOCK = 32
 #: Bounding radius of the first body added, in scene units.
 _SCENE_RADIUS = 1000.0
 #: Moving bodies whose scaled geometry is kept (the most recent (body, scale) pairs).
@@ -72,9 +80,14 @@ class _Posed:
     translation: np.ndarray
     index: int = -1
     centre: np.ndarray = field(init=False)
+    inner: fcl.CollisionObject | None = field(init=False)
 
     def __post_init__(self) -> None:
         self.move(self.rotation, self.translation)
+        self.inner = None
+        if self.part.inner is not None:
+            pose = fcl.Transform(self.rotation, self.translation)
+            self.inner = fcl.CollisionObject(self.part.inner, pose)
 
     def move(self, rotation: np.ndarray, translation: np.ndarray) -> None:
         """Set the pose of the part (its FCL object is posed by the caller)."""
@@ -102,14 +115,9 @@ class _Mover:
             _Posed(p, fcl.CollisionObject(p.geometry, fcl.Transform()), np.eye(3), np.zeros(3))
             for p in parts
         ]
-        self.by_geometry = {id(p.part.geometry): p for p in self.posed}
         self.local_centres = np.array([p.centre for p in parts])
         self.radii = np.array([p.radius for p in parts])
-        self.manager: fcl.DynamicAABBTreeCollisionManager | None = None
-        if len(parts) > 1:
-            self.manager = fcl.DynamicAABBTreeCollisionManager()
-            self.manager.registerObjects([p.obj for p in self.posed])
-            self.manager.setup()
+        self.inner_radii = np.array([p.inner_radius for p in parts])
 
     def place(self, rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
         """Pose every part; return the world centres of the part spheres (M, 3)."""
@@ -117,16 +125,7 @@ class _Mover:
         for posed in self.posed:
             posed.obj.setTransform(transform)
             posed.move(rotation, position)
-        if self.manager is not None:
-            self.manager.update()
         return self.local_centres @ rotation.T + position
-
-    def collide(self, scene: fcl.DynamicAABBTreeCollisionManager, callback: Any) -> None:
-        """Run a broad-phase collision callback of these parts against ``scene``."""
-        if self.manager is not None:
-            scene.collide(self.manager, None, callback)
-        else:
-            scene.collide(self.posed[0].obj, None, callback)
 
 
 def _sphere_times(
@@ -137,18 +136,14 @@ def _sphere_times(
     direction: np.ndarray,
     margin: float,
 ) -> np.ndarray:
-    """Travel (M, K) before each moving sphere comes within ``margin`` of each placed one
-    (0 if it already is, infinite if it never does)."""
+    """Travel before each moving sphere comes within ``margin`` of each placed one.
+
+    Travel (M, K) before each moving sphere comes within ``margin`` of each placed one
+    (0 if it already is, infinite if it never does).
+    """
     offset = moving[:, None, :] - placed[None, :, :]
     reach = moving_radii[:, None] + placed_radii[None, :] + margin
-    excess = np.einsum("mkj,mkj->mk", offset, offset) - reach * reach
-    along = offset @ direction
-    disc = along * along - excess
-    times = np.full(excess.shape, np.inf)
-    ahead = (along < 0.0) & (disc >= 0.0)
-    times[ahead] = -along[ahead] - np.sqrt(disc[ahead])
-    times[excess <= 0.0] = 0.0
-    return times
+    return approach_times(offset, reach, offset @ direction)
 
 
 def _exact_pair(mover: _Posed, placed: _Posed) -> tuple[float, np.ndarray, np.ndarray]:
@@ -175,8 +170,11 @@ class _Advance:
     def _plane_bound(
         self, mover: _Posed, placed: _Posed, start: np.ndarray, end: np.ndarray
     ) -> float:
-        """Travel before the slab normal to ``end − start`` between the two parts (from
-        their vertices) narrows to the margin."""
+        """Travel before the slab between the two parts narrows to the margin.
+
+        Travel before the slab normal to ``end − start`` between the two parts (from
+        their vertices) narrows to the margin.
+        """
         offset = end - start
         length = math.sqrt(float(offset @ offset))
         if not length > 0.0:
@@ -191,8 +189,11 @@ class _Advance:
         return (separation - self.margin) / approach
 
     def examine(self, mover: _Posed, placed: _Posed) -> tuple[float, float]:
-        """(distance, certified travel bound) of one pair; the bound is 0 when the
-        distance is below the tolerance."""
+        """(distance, certified travel bound) of one pair.
+
+        The bound is 0 when the
+        distance is below the tolerance.
+        """
         result = fcl.DistanceResult()
         gap = float(fcl.distance(mover.obj, placed.obj, _SIGNED, result))
         if gap < self.tolerance:
@@ -209,45 +210,18 @@ class _Advance:
         return gap, max(self._plane_bound(mover, placed, start, end), 0.0)
 
 
-class _Penetration:
-    """Collision callback: every placed body penetrated deeper than ``tolerance``.
-
-    Convex pairs use FCL's signed distance (the EPA penetration depth); a mesh pair has no
-    penetration depth in FCL, so any intersection counts (sound: none is missed).
-    """
-
-    def __init__(
-        self, placed: Mapping[int, _Posed], moving: Mapping[int, _Posed], tolerance: float
-    ) -> None:
-        self.placed = placed
-        self.moving = moving
-        self.tolerance = tolerance
-        self.found: set[int] = set()
-
-    def visit(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject, _: Any) -> bool:
-        result = fcl.DistanceResult()
-        depth = fcl.distance(o1, o2, _SIGNED, result)
-        placed = self.placed.get(id(result.o1)) or self.placed[id(result.o2)]
-        mover = self.moving.get(id(result.o1)) or self.moving[id(result.o2)]
-        if mover.part.convex and placed.part.convex:
-            if depth < -self.tolerance:
-                self.found.add(placed.index)
-        elif depth <= 0.0 and fcl.collide(o1, o2) > 0:
-            self.found.add(placed.index)
-        return False
-
-
 class ExactScene(Scene):
     """Placed bodies as FCL objects (method in the module docstring)."""
 
     def __init__(self) -> None:
-        self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._unit: float | None = None
         self._parts: list[_Posed] = []
-        self._by_geometry: dict[int, _Posed] = {}
         self._bodies = GrowingRows((4,))  # centre x, y, z and bounding radius of each body
-        self._spheres = GrowingRows((5,))  # centre, radius and body index of each part
+        # Centre, radius, body index and inner radius of each part.
+        self._spheres = GrowingRows((6,))
         self._movers: OrderedDict[tuple[ExactBody, float], _Mover] = OrderedDict()
+        # The geometry of each shape and size placed (held by its bodies anyway).
+        self._placed_geometry: dict[tuple[ExactBody, float], list[Part]] = {}
 
     def __len__(self) -> int:
         return len(self._bodies)
@@ -258,12 +232,16 @@ class ExactScene(Scene):
         return self._unit
 
     def _mover(self, body: ExactBody, scale: float) -> _Mover:
-        """FCL objects of ``body`` at ``scale`` (kept for the next queries of the same)."""
+        """FCL objects of ``body`` at ``scale``, kept for the next queries of the same.
+
+        Their geometry is that of a placed body of that shape and size if there is one.
+        """
         assert self._unit is not None
         key = (body, float(scale))
         mover = self._movers.get(key)
         if mover is None:
-            mover = _Mover(body.build(scale / self._unit))
+            parts = self._placed_geometry.get(key) or body.build(scale / self._unit)
+            mover = _Mover(parts)
             self._movers[key] = mover
             if len(self._movers) > _MOVING_CACHE:
                 self._movers.popitem(last=False)
@@ -276,10 +254,9 @@ class ExactScene(Scene):
         if self._unit is None:
             self._unit = placement.scale * body.radius / _SCENE_RADIUS
         index = len(self)
-        # The geometry of the moving body just placed is reused, then dropped from the
-        # mover cache, so that every placed geometry object belongs to one body only.
-        mover = self._movers.pop((body, placement.scale), None)
-        parts = mover.parts if mover is not None else body.build(placement.scale / self._unit)
+        # Bodies of one shape and size share their FCL geometry (the moving body's).
+        parts = self._mover(body, placement.scale).parts
+        self._placed_geometry.setdefault((body, float(placement.scale)), parts)
         translation = placement.translation / self._unit
         transform = fcl.Transform(placement.rotation, translation)
         posed = [
@@ -293,19 +270,19 @@ class ExactScene(Scene):
             for p in parts
         ]
         self._parts.extend(posed)
-        self._by_geometry.update((id(p.part.geometry), p) for p in posed)
-        self._manager.registerObjects([p.obj for p in posed])
-        self._manager.setup()
         self._bodies.append([*translation, placement.scale * body.radius / self._unit])
         for p in posed:
-            self._spheres.append([*p.centre, p.part.radius, index])
+            self._spheres.append([*p.centre, p.part.radius, index, p.part.inner_radius])
         return index
 
     def _candidates(
         self, origin: np.ndarray, direction: np.ndarray, reach: float, limit: float
     ) -> np.ndarray:
-        """Indices of the placed parts of every body whose bounding sphere the moving
-        sphere (radius ``reach``) meets within travel [0, limit]."""
+        """Indices of the placed parts the moving sphere may meet within travel [0, limit].
+
+        Indices of the placed parts of every body whose bounding sphere the moving
+        sphere (radius ``reach``) meets within travel [0, limit].
+        """
         bodies = self._bodies.view()
         centres, radii = bodies[:, :3], bodies[:, 3]
         offset = origin - centres
@@ -316,7 +293,9 @@ class ExactScene(Scene):
         return np.flatnonzero(met[self._spheres.view()[:, 4].astype(np.int64)])
 
     def first_contact(self, query: ContactQuery, min_travel: float = 0.0) -> Contact | None:
-        """Translate the query's body from its start along its direction until it first
+        """Translate the query's body along its direction until it first touches.
+
+        Translate the query's body from its start along its direction until it first
         touches (method in the module docstring). A contact before ``min_travel`` is
         returned without its partners (the caller discards it).
 
@@ -387,6 +366,101 @@ class ExactScene(Scene):
             travel += step
         return None
 
+    def first_contacts(self, query: ContactQuery, bound: CandidateBound | None = None) -> Contacts:
+        """First contacts of all the candidates of one cone.
+
+        See :meth:`scarlet.backend.interface.Scene.first_contacts`.
+
+        One broad phase and the sphere bounds of every candidate
+        (:class:`~scarlet_exact.cone.ConeBounds`) settle, without FCL, the candidates that
+        miss and those that stop before the caller's bound (their inner spheres meet
+        before it). The others are taken most promising first (the largest guessed
+        travel beyond the bound): a candidate that intersects the aggregate half the
+        tolerance before its path enters the bound cannot win either (it touched before;
+        one GJK intersection test per close pair); the rest are searched one at a time
+        (:meth:`first_contact`, so their travels are exactly the one-candidate ones).
+        Every known travel tightens the bound for the candidates still open.
+
+        Raises
+        ------
+        BackendError
+            If a searched candidate overlaps the aggregate where its search starts.
+        """
+        count = len(query)
+        travel = np.full(count, np.inf)
+        partners: list[tuple[int, ...] | None] = [None] * count
+        if len(self) == 0:
+            return Contacts(travel, tuple(partners))
+        if not query.tolerance > 0.0:
+            raise ValueError(f"contact tolerance must be positive, got {query.tolerance}")
+        unit = self._unit
+        assert unit is not None
+        body, scale = query.body, query.scale
+        given = np.asarray(query.directions, dtype=float).reshape(count, 3)
+        directions = given / np.sqrt(np.einsum("ij,ij->i", given, given))[:, None]
+        rotations = np.asarray(query.rotations, dtype=float).reshape(count, 3, 3)
+        origins = np.asarray(query.starts, dtype=float).reshape(count, 3) / unit
+        tol, reach = query.tolerance / unit, scale * body.radius / unit
+        mover = self._mover(body, scale)
+        spheres = self._spheres.view()
+        cone = ConeBounds.of(
+            origins, directions, rotations,
+            (mover.local_centres, mover.radii, mover.inner_radii, reach + tol),
+            self._bodies.view(),
+            (spheres[:, :3], spheres[:, 3], spheres[:, 5], spheres[:, 4].astype(np.int64)),
+            tol, query.max_travel / unit,
+        )  # fmt: skip
+        known = np.where(np.isfinite(cone.lower), np.nan, np.inf)
+        lower, upper = cone.lower * unit, cone.upper * unit
+        estimate = cone.estimate(2.0 * reach)
+        guess = estimate * unit
+        probes = ConeProbes(
+            cone, (origins, directions, rotations), mover.local_centres, mover.radii,
+            mover.posed, spheres, self._parts,
+        )  # fmt: skip
+        limits = np.zeros(count)
+        open_ = np.isfinite(lower)
+        renewed = True
+        while renewed:
+            renewed = False
+            if bound is not None:
+                limits = np.broadcast_to(np.asarray(bound(known), dtype=float), (count,))
+                settled = open_ & (upper < limits)
+                travel[settled] = upper[settled]
+                open_ &= ~settled
+            taken = np.flatnonzero(open_)
+            order = taken[np.argsort(limits[taken] - guess[taken], kind="stable")]
+            for block in np.array_split(order, np.arange(_BLOCK, len(order), _BLOCK)):
+                # Those that intersect the aggregate half the tolerance before their path
+                # enters the bound touched before it.
+                clear = limits[block] / unit - 0.5 * tol
+                probed = lower[block] < limits[block]
+                hit = np.zeros(len(block), dtype=bool)
+                hit[probed] = probes.intersecting(block[probed], clear[probed])
+                travel[block[hit]] = lower[block[hit]]
+                open_[block[hit]] = False
+                left, clear = block[~hit], clear[~hit]
+                if len(left) > 1 and np.isfinite(known).any():
+                    # The rest, ranked by where they first intersect it (bisection).
+                    reached = probes.reached(left, clear, estimate[left])
+                    left = left[np.argsort(clear - reached, kind="stable")]
+                for i in left.tolist():
+                    open_[i] = False
+                    contact = self.first_contact(query.candidate(i), min_travel=float(limits[i]))
+                    if contact is None:
+                        known[i] = np.inf
+                        continue
+                    travel[i] = contact.travel
+                    if contact.travel >= limits[i]:
+                        known[i] = contact.travel
+                        partners[i] = contact.partners
+                        renewed = bound is not None
+                        if renewed:
+                            break  # a new bound for the rest
+                if renewed:
+                    break
+        return Contacts(travel, tuple(partners))
+
     @staticmethod
     def _partners(
         mover: _Mover,
@@ -410,15 +484,33 @@ class ExactScene(Scene):
     def overlapping(
         self, body: ExactBody, placement: Placement, tolerance: float
     ) -> tuple[int, ...]:
-        """Scene indices of the bodies that ``body`` at ``placement`` penetrates by more
-        than ``tolerance`` (convex parts: FCL signed distance below −tolerance; meshes:
-        any intersection)."""
+        """Scene indices of the bodies that ``body`` at ``placement`` penetrates.
+
+        Penetrating means by more than ``tolerance``: for convex parts an FCL signed
+        distance below −tolerance (the EPA penetration depth), for meshes any
+        intersection (FCL has no penetration depth for them: sound, none is missed).
+        Every part pair whose bounding spheres meet is tested.
+        """
         if len(self) == 0:
             return ()
         unit = self._unit
         assert unit is not None
         mover = self._mover(body, placement.scale)
-        mover.place(placement.rotation, placement.translation / unit)
-        search = _Penetration(self._by_geometry, mover.by_geometry, tolerance / unit)
-        mover.collide(self._manager, search.visit)
-        return tuple(sorted(search.found))
+        moving = mover.place(placement.rotation, placement.translation / unit)
+        spheres = self._spheres.view()
+        offset = moving[:, None, :] - spheres[None, :, :3]
+        reach = mover.radii[:, None] + spheres[None, :, 3]
+        depth = tolerance / unit
+        found: set[int] = set()
+        for i, k in zip(*np.nonzero(np.einsum("mkj,mkj->mk", offset, offset) <= reach * reach),
+                        strict=True):  # fmt: skip
+            posed, placed = mover.posed[i], self._parts[k]
+            if placed.index in found:
+                continue
+            gap = fcl.distance(posed.obj, placed.obj, _SIGNED, fcl.DistanceResult())
+            if posed.part.convex and placed.part.convex:
+                if gap < -depth:
+                    found.add(placed.index)
+            elif gap <= 0.0 and fcl.collide(posed.obj, placed.obj) > 0:
+                found.add(placed.index)
+        return tuple(sorted(found))

@@ -1,4 +1,6 @@
-"""First contact of a sphere cluster with the aggregate: by exact time of impact, or by
+"""First contact of a sphere cluster with the aggregate.
+
+By exact time of impact, or by
 the paper's stepping search.
 
 Analytic first contact (:func:`analytic_contact`)
@@ -37,14 +39,11 @@ import numpy as np
 from scarlet.backend.interface import Contact
 from scarlet_spheres.clusters import MovingSpheres
 from scarlet_spheres.sphere_set import SphereSet
+from scarlet_spheres.stepping_rules import OUTWARD_STEPS, STEPPING_STARTS
 
 #: The paper starts the stepping search this many particle sizes before the aggregate
 #: (``closet.in_const`` in SCARLET-1.0).
 PAPER_START_OFFSET = 1.1
-#: Where the stepping search starts (see the module docstring).
-STEPPING_STARTS = ("bounding_sphere", "ray_exit")
-#: How its outward steps go: constant δ₂·size, or growing m·δ₂·size.
-OUTWARD_STEPS = ("constant", "growing")
 
 
 @dataclass(frozen=True)
@@ -137,8 +136,9 @@ def stepping_contact(
     outward: str = "constant",
     line_point: np.ndarray | None = None,
 ) -> SteppingResult | None:
-    """First contact by the paper's stepping search (SCARLET-1.0 ``moveObjectInward`` /
-    ``moveObjectOutward``).
+    """First contact by the paper's stepping search.
+
+    The search of SCARLET-1.0's ``moveObjectInward`` and ``moveObjectOutward``.
 
     With ``start="bounding_sphere"`` the search starts :data:`PAPER_START_OFFSET` particle
     sizes before the travel at which the body's bounding sphere first meets a sphere of

@@ -1,5 +1,6 @@
-"""Envelopes of a final sphere list: ours (the hull of the spheres) and SCARLET-1.0's
-sampled one, so that either code's aggregate can be measured in either envelope.
+"""Envelopes of a final sphere list: ours and SCARLET-1.0's sampled one.
+
+Either code's aggregate can be measured in either envelope.
 
 :func:`sphere_hull_volume`
     The ``"spheres"`` envelope: the convex hull of the spheres' surfaces, as the hull of

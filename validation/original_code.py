@@ -126,8 +126,11 @@ class RunFigures:
     v_sampled: float = math.nan
 
     def in_envelope(self, envelope: str) -> RunFigures:
-        """The same run measured in ``"spheres"`` (hull of the spheres) or ``"sampled"``
-        (the original's), or ``"own"`` (as it is)."""
+        """The same run measured in another envelope.
+
+        ``"spheres"``: the hull of the spheres; ``"sampled"``: the original's; ``"own"``:
+        as it is.
+        """
         if envelope == "own":
             return self
         volume = {"spheres": self.v_spheres, "sampled": self.v_sampled}[envelope]
@@ -422,8 +425,10 @@ def saved_sphere_list(folder: str | Path) -> tuple[np.ndarray, np.ndarray]:
 def swapped_volumes(
     centres: np.ndarray, radii: np.ndarray, rng: np.random.Generator
 ) -> tuple[float, float]:
-    """A final sphere list's hull-of-spheres volume and one draw of the original's
-    sampled envelope (:mod:`scarlet_spheres.sampled_envelope`)."""
+    """A final sphere list's hull-of-spheres volume and one draw of the original's.
+
+    See :mod:`scarlet_spheres.sampled_envelope`.
+    """
     from scarlet_spheres.sampled_envelope import sampled_hull_volume, sphere_hull_volume
 
     return sphere_hull_volume(centres, radii), sampled_hull_volume(centres, radii, rng)

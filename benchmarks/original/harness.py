@@ -1,7 +1,7 @@
 """Reference harness: run the original SCARLET-1.0 under GNU Octave, seed by seed.
 
-    python benchmarks/original/harness.py --original PATH --case "EJ15 loose" \\
-        --seeds 1-10 --out DIR [--ours] [--store]
+    python benchmarks/original/harness.py --original PATH --case "EJ15 loose"
+        [--seeds 1-10] --out DIR [--ours] [--store]
 
 ``PATH`` is a checkout of the original code (github.com/EduardoRossiScience/SCARLET). The
 harness copies what the figure script needs into ``DIR/checkout`` (the original's

@@ -20,6 +20,7 @@ def configure_evaluate(p: argparse.ArgumentParser) -> None:
 def run_evaluate(args: argparse.Namespace) -> int:
     """Run ``scarlet evaluate``; return the exit status."""
     from scarlet.cli.report_text import length, unit_of, volume
+    from scarlet.cli.settling_text import settling_lines, shape_line
     from scarlet.output.folder_state import read_metrics
     from scarlet.output.saved import evaluate_folder
 
@@ -35,6 +36,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
                 f"D_agg {length(metrics['size'], unit)}, "
                 f"density {metrics['density']:.4g} kg/m³"
             )
+            print("\n".join([*shape_line(metrics.get("shape"), unit),
+                             *settling_lines(metrics.get("settling"))]))  # fmt: skip
     return 0
 
 

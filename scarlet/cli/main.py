@@ -24,7 +24,7 @@ from scarlet.cli.build import configure_build, run_build
 from scarlet.cli.evaluate import configure_evaluate, run_evaluate
 from scarlet.cli.export import configure_export, run_export
 from scarlet.cli.inspect_shape import configure_inspect, run_inspect
-from scarlet.errors import ScarletDeprecationWarning, ScarletError
+from scarlet.errors import ScarletDeprecationWarning, ScarletError, ScarletWarning
 
 #: Registered subcommands: name -> (configure parser, run). Other modules add theirs.
 Command = tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
@@ -55,6 +55,10 @@ COMMANDS: dict[str, tuple[str, Command]] = {
         (configure_export, run_export),
     ),
     "backends": ("list installed collision backends", (configure_backends, run_backends)),
+    "settle": (
+        "terminal settling velocity of a saved aggregate and of its print in a liquid",
+        _delegate("scarlet.cli.settle", "configure_settle_parser", "run_settle_command"),
+    ),
     "config": (
         "the resolved config and where each value came from",
         _delegate("scarlet.config.report", "configure_config_parser", "run_config_command"),
@@ -82,8 +86,17 @@ COMMANDS: dict[str, tuple[str, Command]] = {
 }
 
 
-def parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``scarlet`` command."""
+def parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of the ``scarlet`` command.
+
+    Parameters
+    ----------
+    command
+        The subcommand about to run: only its options are declared, so that a command
+        imports only the modules it uses (``scarlet --help`` and ``scarlet config`` stay
+        quick); ``""`` declares none. ``None`` declares every subcommand's options (for
+        documentation).
+    """
     from scarlet import __version__
 
     top = argparse.ArgumentParser(
@@ -94,7 +107,8 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (help_text, (configure, run)) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        configure(p)
+        if command is None or name == command:
+            configure(p)
         p.set_defaults(run=run)
     return top
 
@@ -107,17 +121,19 @@ def _terminate(signum: int, frame: object) -> None:
 
 
 def _discard_stdout() -> None:
-    """Point standard output at the null device after its reader has gone, so that
-    Python's flush at exit does not raise BrokenPipeError again (the recipe of the
-    Python documentation, "Note on SIGPIPE")."""
+    """Point standard output at the null device after its reader has gone.
+
+    Python's flush at exit then does not raise BrokenPipeError again (the recipe of the
+    Python documentation, "Note on SIGPIPE").
+    """
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, sys.stdout.fileno())
     os.close(devnull)
 
 
 def _show_warning(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-    """Print a deprecation of ours as one line; any other warning as Python would."""
-    if issubclass(category, ScarletDeprecationWarning):
+    """Print a warning of ours as one line; any other warning as Python would."""
+    if issubclass(category, ScarletDeprecationWarning | ScarletWarning):
         print(f"scarlet: warning: {message}", file=sys.stderr)
     else:
         _PYTHON_SHOWWARNING(message, category, *args, **kwargs)
@@ -136,7 +152,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     from scarlet.runtime import progress
 
-    args = parser().parse_args(argv)
+    arguments = sys.argv[1:] if argv is None else list(argv)
+    # The top level takes no option with a value, so its first word is the subcommand.
+    command = next((word for word in arguments if not word.startswith("-")), "")
+    args = parser(command).parse_args(arguments)
     signal.signal(signal.SIGTERM, _terminate)
     # Sweeps and the validation report progress their own way (their builds run in
     # worker processes); the other long commands show a bar per phase on stderr.
@@ -151,6 +170,10 @@ def _main(argv: Sequence[str] | None) -> int:
         return 128 + signal.SIGPIPE
     except ScarletError as exc:
         print(f"scarlet: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file the user named that the system refuses
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"scarlet: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("scarlet: interrupted (progress saved: rerun with --resume)", file=sys.stderr)

@@ -24,7 +24,6 @@ import logging
 import os
 import uuid
 from collections.abc import Callable, Iterator, Sequence
-from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
 from scarlet.errors import ScarletError
@@ -193,7 +192,7 @@ def run_tasks(
         return results  # type: ignore[return-value]
     from distributed import as_completed
 
-    with dask_client(scheduler, n_workers) as client:
+    with _quiet_client(), dask_client(scheduler, n_workers) as client:
         tag = uuid.uuid4().hex[:8]
         futures = {
             client.submit(function, tasks[i], key=f"scarlet-{label}-{i}-{tag}", pure=False): i
@@ -203,39 +202,43 @@ def run_tasks(
             index = futures[future]
             try:
                 result = future.result()
-            except Exception as exc:  # the task itself was lost (e.g. its worker died)
+            except Exception as exc:  # the task was lost: its worker died, or the scheduler
+                if _scheduler_lost(client, exc):
+                    kept = sum(r is not None for r in results)
+                    raise ScarletError(
+                        f"lost the Dask scheduler {scheduler or '(local cluster)'}: {kept} of "
+                        f"{len(tasks)} {label}s are finished and kept; start the scheduler "
+                        "again and run the same command to continue"
+                    ) from None
                 result = failed(index, exc)
             finish(index, result)
     return results  # type: ignore[return-value]
 
 
+def _scheduler_lost(client: Any, exc: BaseException) -> bool:
+    """Whether a task failed because the client lost its scheduler (not its worker)."""
+    from distributed.comm.core import CommClosedError
+
+    return (
+        client.status != "running"
+        or isinstance(exc, CommClosedError)
+        or "scheduler-connection-lost" in str(exc)
+    )
+
+
 @contextlib.contextmanager
-def folder_lock(folder: Path, what: str = "sweep") -> Iterator[None]:
-    """Hold an exclusive lock on an output folder, so two runs never share it.
+def _quiet_client() -> Iterator[None]:
+    """Keep the Dask client's own error log off the user's terminal.
 
-    The lock is an OS file lock (:mod:`filelock`: ``fcntl`` on POSIX, ``msvcrt`` on
-    Windows), released if the process dies.
-
-    Raises
-    ------
-    ScarletError
-        If another process holds the lock.
+    Its tracebacks of a lost connection say what :func:`run_tasks` reports in one line.
     """
-    from filelock import FileLock, Timeout
-
-    folder.mkdir(parents=True, exist_ok=True)
-    lock = FileLock(folder / f".{what}.lock", timeout=0)
-    try:
-        lock.acquire()
-    except Timeout:
-        raise ScarletError(
-            f"{folder}: another {what} is running in this folder; wait for it to finish "
-            "or use another --out folder"
-        ) from None
+    logger = logging.getLogger("distributed.client")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
     try:
         yield
     finally:
-        lock.release()
+        logger.setLevel(level)
 
 
 def add_runner_flags(p: argparse.ArgumentParser) -> None:

@@ -40,8 +40,10 @@ def stored_mesh(name: str) -> trimesh.Trimesh:
 
 
 def stored_filling(spec: ShapeSpec) -> tuple[np.ndarray, np.ndarray] | None:
-    """The study's sphere filling of the shape ``spec`` names, in the loaded shape's
-    centred frame (``load_shape`` moves the centre of mass to the origin).
+    """The study's sphere filling of the shape ``spec`` names.
+
+    The filling is in the loaded shape's centred frame (``load_shape`` moves the
+    polyhedron's centre of mass to the origin).
 
     Returns
     -------

@@ -1,5 +1,6 @@
 """The original SCARLET-1.0 code's measured figures (scarlet_validation.original_code): the
-stored runs and their provenance, a real harness dump, and the agreement criteria."""
+stored runs and their provenance, a real harness dump, and the agreement criteria.
+"""
 
 from __future__ import annotations
 

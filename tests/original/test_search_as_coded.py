@@ -1,5 +1,6 @@
 """The contact search as SCARLET-1.0 coded it (scarlet_spheres.contact, stepping_start =
-"ray_exit", outward_steps = "growing") and the preset that selects it."""
+"ray_exit", outward_steps = "growing") and the preset that selects it.
+"""
 
 from __future__ import annotations
 

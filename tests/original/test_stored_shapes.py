@@ -1,5 +1,6 @@
 """The study's stored ash polyhedra and sphere fillings (scarlet.shapes.stored), the sphere
-backend's filling = "stored" and the preset that selects both."""
+backend's filling = "stored" and the preset that selects both.
+"""
 
 from __future__ import annotations
 

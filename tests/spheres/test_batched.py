@@ -1,5 +1,6 @@
 """Batched sphere contact (scarlet_spheres.batched, scarlet_spheres.compiled) against the
-one-candidate analytic contact, and the engine's batched candidate loop."""
+one-candidate analytic contact, and the engine's batched candidate loop.
+"""
 
 from __future__ import annotations
 
@@ -13,11 +14,11 @@ import scarlet_spheres.batched
 from scarlet.backend.interface import ContactQuery, Scene
 from scarlet.config.build_config import BuildConfig, load_config
 from scarlet.growth.driver import SelectionBound, grow
-from scarlet_spheres.backend import SphereScene
 from scarlet_spheres.batched import KERNEL_BLOCK, batched_contacts, compiled_impacts
 from scarlet_spheres.body import SphereBody, moving_spheres
 from scarlet_spheres.clusters import group_spheres
 from scarlet_spheres.contact import analytic_contact
+from scarlet_spheres.scene import SphereScene
 from scarlet_spheres.sphere_set import SphereSet
 from tests.support.paths import EXAMPLES
 
@@ -119,7 +120,8 @@ def test_touching_and_grazing_single_spheres(compiled) -> None:
 
 def _inward_cone(scene: SphereSet, m: int, seed: int) -> tuple[tuple, SelectionBound]:
     """Arguments of ``batched_contacts`` for ``m`` random candidates shot at the origin
-    from every side, and the engine's bound for them."""
+    from every side, and the engine's bound for them.
+    """
     rng = np.random.default_rng(seed)
     body = _body(*_cluster(rng, 40, 0.8))
     paths = rng.normal(size=(m, 3))
@@ -186,7 +188,7 @@ def _build_doc() -> dict:
 @pytest.mark.parametrize("compiled", MODES)
 def test_engine_places_exactly_as_the_one_by_one_loop(monkeypatch, compiled) -> None:
     if not compiled:
-        monkeypatch.setattr(scarlet_spheres.batched, "first_impacts", None)
+        monkeypatch.setattr(scarlet_spheres.batched, "compiled_kernel", lambda: None)
     batched = grow(BuildConfig.from_dict(_build_doc())).aggregate.to_json()
     monkeypatch.setattr(SphereScene, "first_contacts", Scene.first_contacts)
     looped = grow(BuildConfig.from_dict(_build_doc())).aggregate.to_json()
