@@ -25,6 +25,7 @@ from scarlet.config.options import Option, OptionTable
 from scarlet.errors import ConfigError
 from scarlet.files import atomic
 from scarlet.files.cache import ArrayCache
+from scarlet_spheres.stepping_rules import OUTWARD_STEPS, STEPPING_STARTS
 
 if TYPE_CHECKING:
     from scarlet.placements import Aggregate, Placement, ShapeSpec
@@ -49,6 +50,10 @@ class SphereBackend(Backend):
     option_table: ClassVar[OptionTable] = OptionTable(
         "[spheres]",
         (
+            Option("filling", str, "packed", "the shape's spheres: packed here (n_spheres, "
+                   "...), or the study's stored filling of its own ash polyhedra (built-in "
+                   'fine_ash / coarse_ash with mesh = "scarlet-1.0")',
+                   choices=("packed", "stored")),
             Option("n_spheres", int, 300, "N_sp, spheres packed per shape (fewer if the solid "
                    "fills up first)", low=1, high=1_000_000, rule="must be an integer in "
                    "[1, 1000000]"),
@@ -71,6 +76,13 @@ class SphereBackend(Backend):
                    rule="must be in (0, 1] (a fraction of the particle size)"),
             Option("fine_step", float, 0.0005, "δ₂, fine outward step of the stepping search "
                    "(at most step)", unit="fraction of size", low=0.0, high=1.0, low_open=True),
+            Option("stepping_start", str, "bounding_sphere", "where the stepping search "
+                   "starts: 1.1 sizes before the body's bounding sphere meets the aggregate, "
+                   "or one size beyond where its centre line leaves the outermost sphere "
+                   "(SCARLET-1.0 as coded)", choices=STEPPING_STARTS),
+            Option("outward_steps", str, "constant", "outward steps of the stepping search: "
+                   "δ₂·size each, or growing m·δ₂·size (SCARLET-1.0 as coded)",
+                   choices=OUTWARD_STEPS),
             Option("envelope_points_per_sphere", int, 768, "points per sphere of the "
                    "'spheres' porosity envelope", low=8, high=100_000,
                    rule="must be an integer in [8, 100000]"),
@@ -96,29 +108,48 @@ class SphereBackend(Backend):
         return ArrayCache("spheres", root=self.cache_root)
 
     def prepare(self, shape: Shape) -> SphereBody:
-        """Pack ``shape`` with spheres (or load the cached packing)."""
+        """Pack ``shape`` with spheres.
+
+        Loads the cached packing if there is one, or takes the study's stored filling
+        with ``filling = "stored"``.
+        """
+        from scarlet.shapes.stored import stored_filling
         from scarlet_spheres.body import SphereBody
         from scarlet_spheres.clusters import group_spheres
         from scarlet_spheres.packing import sphere_packing
 
-        packing = sphere_packing(
-            shape,
-            n_spheres=self.options["n_spheres"],
-            n_candidates=self.options["n_candidates"],
-            radius_rule=self.options["radius_rule"],
-            outer_only=self.options["outer_only"],
-            cache=self._cache,
-            first_sphere=self.options["first_sphere"],
-            variant=self.options["packing_variant"],
-        )
-        order, group_starts = group_spheres(packing.centres, packing.radii)
+        if self.options["filling"] == "stored":
+            stored = stored_filling(shape.spec)
+            if stored is None:
+                raise ConfigError(
+                    f'[spheres] filling = "stored": shape {shape.spec.label} has no stored '
+                    "filling (only the built-in fine_ash and coarse_ash with mesh = "
+                    '"scarlet-1.0" have one); use filling = "packed"'
+                )
+            centres, radii = stored
+            volume_fraction = float((4.0 / 3.0 * np.pi * radii**3).sum() / shape.volume)
+            n_packed = len(radii)
+        else:
+            packing = sphere_packing(
+                shape,
+                n_spheres=self.options["n_spheres"],
+                n_candidates=self.options["n_candidates"],
+                radius_rule=self.options["radius_rule"],
+                outer_only=self.options["outer_only"],
+                cache=self._cache,
+                first_sphere=self.options["first_sphere"],
+                variant=self.options["packing_variant"],
+            )
+            centres, radii = packing.centres, packing.radii
+            volume_fraction, n_packed = packing.volume_fraction, packing.n_packed
+        order, group_starts = group_spheres(centres, radii)
         return SphereBody(
             shape=shape,
-            centres=packing.centres[order],
-            radii=packing.radii[order],
+            centres=centres[order],
+            radii=radii[order],
             group_starts=group_starts,
-            volume_fraction=packing.volume_fraction,
-            n_packed=packing.n_packed,
+            volume_fraction=volume_fraction,
+            n_packed=n_packed,
             envelope_points_per_sphere=self.options["envelope_points_per_sphere"],
         )
 
@@ -126,7 +157,13 @@ class SphereBackend(Backend):
         """Return an empty scene using the configured contact mode."""
         from scarlet_spheres.scene import SphereScene
 
-        return SphereScene(self.options["contact"], self.options["step"], self.options["fine_step"])
+        return SphereScene(
+            self.options["contact"],
+            self.options["step"],
+            self.options["fine_step"],
+            self.options["stepping_start"],
+            self.options["outward_steps"],
+        )
 
     def envelope_points(self, body: SphereBody, placement: Placement) -> np.ndarray:
         """World points on the body's spheres whose hull is its "spheres" envelope."""

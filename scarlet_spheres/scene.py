@@ -33,12 +33,24 @@ class SphereScene(Scene):
         ``"analytic"`` (exact time of impact) or ``"stepping"`` (the paper's search).
     step, fine_step
         δ and δ₂ of the stepping search, as fractions of the particle size.
+    stepping_start, outward_steps
+        Where the stepping search starts and how its outward steps go
+        (:func:`scarlet_spheres.contact.stepping_contact`).
     """
 
-    def __init__(self, contact: str = "analytic", step: float = 0.05, fine_step: float = 5e-4):
+    def __init__(
+        self,
+        contact: str = "analytic",
+        step: float = 0.05,
+        fine_step: float = 5e-4,
+        stepping_start: str = "bounding_sphere",
+        outward_steps: str = "constant",
+    ):
         self.contact = contact
         self.step = step
         self.fine_step = fine_step
+        self.stepping_start = stepping_start
+        self.outward_steps = outward_steps
         self.spheres = SphereSet()
 
     def __len__(self) -> int:
@@ -72,6 +84,9 @@ class SphereScene(Scene):
             size,
             self.step,
             self.fine_step,
+            start=self.stepping_start,
+            outward=self.outward_steps,
+            line_point=query.start,
         )
         return None if result is None else result.contact
 

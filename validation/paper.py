@@ -6,8 +6,11 @@ choices: spheres envelope, 15 spheres per fine-ash and 30 per coarse-ash ellipso
 radius rule, Z–X–Z orientations, candidate closest to the core), with our defaults (mesh
 envelope, 300 spheres per shape) and with the exact backend (mesh envelope). One more row
 emulates a defect of the original code: its shape-by-size test made every 27Sk21 coating
-particle a fine-ash ellipsoid (54 of the 750 should be coarse ash). The table sets each
-mean beside the study's published value and the measured real aggregate.
+particle a fine-ash ellipsoid (54 of the 750 should be coarse ash), those of 63 µm and
+more at the coarse-ash length (``[[coating]] size_as``). The table sets each
+mean beside the study's published value, the original code's own figures (SCARLET-1.0 run
+under GNU Octave by ``benchmarks/original/``, stored in
+:mod:`scarlet_validation.original_code`) and the measured real aggregate.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import numpy as np
 from scarlet.config.build_config import read_document
 from scarlet_validation.compare import seeds_for
 from scarlet_validation.context import Context
+from scarlet_validation.original_code import CASES, StoredCase, stored_cases
 from scarlet_validation.report import number
 from scarlet_validation.results import Row, Section
 from scarlet_validation.run_types import EnvelopeChoice, RunRecord, RunSpec, Setting
@@ -49,7 +53,12 @@ def _document(ctx: Context, example: str, method: str, all_fine: bool) -> dict[s
         doc.setdefault("placement", {})["envelope"] = "mesh"
         doc["spheres"] = {"n_spheres": 300}
     if all_fine:
-        doc["coating"] = [{"shape": "fine_ash"}]
+        # SCARLET-1.0's shape test: every particle the fine-ash shape, those ≥ 63 µm at
+        # the coarse-ash length (so with about half their intended volume).
+        doc["coating"] = [
+            {"shape": "fine_ash", "size_range": [0.0, 63.0]},
+            {"shape": "fine_ash", "size_range": [63.0, 1000.0], "size_as": "coarse_ash"},
+        ]
     return doc
 
 
@@ -73,6 +82,18 @@ def _verdict(value: float, bounds: tuple[float, float]) -> str:
         return "(within the study's range)"
     side, gap = ("above", value - hi) if value > hi else ("below", lo - value)
     return f"({side} the study's range by {number(gap, 2)})"
+
+
+def _original_text(original: dict[str, StoredCase], case: str) -> str:
+    """The original code's stored figures of ``case`` (run under Octave), as text."""
+    stored = original.get(case)
+    if stored is None:
+        return "not run (hours per run under Octave)" if case in CASES else "–"
+    s = stored.summary
+    return (
+        f"{number(s['porosity'].mean, 3)} ± {number(s['porosity'].sd, 2)} at "
+        f"{number(s['d_agg'].mean, 3)} µm ({s['porosity'].n} runs)"
+    )
 
 
 def _mean_sd(values: list[float]) -> tuple[float, float]:
@@ -99,9 +120,10 @@ def run(ctx: Context) -> Section:
     specs.sort(key=lambda spec: spec.group.endswith("[exact]"))
     records = ctx.run(specs, TITLE)
     lines = [
-        "| case | grown with | porosity | D_agg (µm) | study | real aggregate |",
-        "|---|---|---|---|---|---|",
+        "| case | grown with | porosity | D_agg (µm) | study | original code | real aggregate |",
+        "|---|---|---|---|---|---|---|",
     ]
+    original = stored_cases()
     verdicts = []
     for case, method, envelope, _ in cases:
         runs: list[RunRecord] = [r for r in records if r.group == f"paper {case} [{method}]"]
@@ -125,7 +147,7 @@ def run(ctx: Context) -> Section:
         lines.append(
             f"| {case} | {method} ({envelope} envelope) | {number(porosity[0], 3)} ± "
             f"{number(porosity[1], 2)} | {number(size[0], 3)} ± {number(size[1], 2)} | "
-            f"{study_text} | {observed[0]} at {observed[1]} |"
+            f"{study_text} | {_original_text(original, key)} | {observed[0]} at {observed[1]} |"
         )
     section.tables.append("\n".join(lines))
     section.intro += (

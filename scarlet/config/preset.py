@@ -15,6 +15,8 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     is the hull of the meshes.
 ``placement.orientation = "paper"``
     Z–X–Z Euler angles drawn uniformly, which is not uniform on SO(3); ours is uniform.
+    (The figure scripts draw the body's own spin over half a turn only; for the ash
+    ellipsoids, symmetric under a half turn, that moves only their fillings' spheres.)
 ``placement.select = "core_cm"``, ``placement.apex = "core_cm"``
     The candidate kept is the one closest to the core's centre of mass, cone apex there;
     our default keeps the one closest to the growing aggregate's centre of mass.
@@ -27,26 +29,40 @@ What ``scarlet-1.0`` sets, and why it is not our default:
 ``spheres.n_candidates = 11``
     The study's loop (``N_iter_max_per_sphere = 10``) evaluates 11 candidate points per
     sphere; ours tries 10.
-``spheres.step = 0.01``, ``spheres.fine_step = 0.0005``
-    The stepping constants δ and δ₂ of the study. Contact stays analytic (the study's
-    stepping finds the same contact to within its step, far slower); set
-    ``spheres.contact = "stepping"`` to use them.
-per-shape ``[spheres]`` options of the ash ellipsoids
-    ``fine_ash``: 15 spheres, started at the centre of mass, 200 candidates per sphere
-    (covers 0.456 of the volume); ``coarse_ash``: 30 spheres, started at a random
-    interior point, packing variant 14 (covers 0.444). The study's stored fillings
-    (``aggr_27_sk21.mat``) cover 0.466 (fine, first sphere at the centre) and 0.441
-    (coarse, first sphere 43 µm off the centre); the fine filling's sphere radii are
-    only reached with about 100–200 candidates per sphere on its mesh. A filling with
-    a random first sphere is one random draw whose coverage depends on where that
-    sphere lands: 25 draws for the built-in coarse-ash ellipsoid cover 0.34–0.56 (mean
-    0.41), so the preset names the draw that covers what the study's did (for the
-    built-in shape at its default resolution). Our default packs 300 spheres per shape,
-    starting from the inscribed sphere.
+``spheres.contact = "stepping"``, ``spheres.step = 0.01``, ``spheres.fine_step = 0.0005``
+    The contact search as the figure scripts coded it (δ = 0.01, not the 0.05 of
+    ``source_code/SCARLET_v1.m``), with
+``spheres.stepping_start = "ray_exit"``, ``spheres.outward_steps = "growing"``
+    its start and outward steps: the search starts one size beyond the point where the
+    particle's centre line (from the core's centre of mass) leaves the outermost sphere
+    of the aggregate, steps inward by n·δ·size until it overlaps, then outward by m·δ₂·size
+    until it is free. That start can already overlap parts of the aggregate beside the
+    line, and the outward search then stops at a free place that a particle arriving from
+    far away could not reach: the particles sit deeper, which is what produced the
+    study's numbers (27Sk21 loose seed 1: 0.806 at 729 µm with first contact; with the
+    search as coded, and the shape defect emulated, 10 seeds give 0.773 at 660 µm against
+    the original code's 0.765 at 652 µm run under Octave, in its envelope;
+    docs/reproduction.md). Our default keeps true first contact (``contact = "analytic"``).
+``mesh = "scarlet-1.0"`` and ``[spheres] filling = "stored"`` for the ash ellipsoids
+    The built-in ``fine_ash`` and ``coarse_ash`` become the study's own stored polyhedra
+    (650 and 578 triangles, from ``aggr_27_sk21.mat``) with the sphere fillings it
+    computed for them (15 spheres covering 0.466 of the fine ash's volume, first sphere
+    at its centre; 30 covering 0.441 of the coarse ash's, first sphere off the centre),
+    instead of our icospheres and packings: the coarse filling decides where the coating
+    sits on the core, and the polyhedra's volumes are the original's V_int. Our default
+    is an icosphere of 5,120 triangles packed with 300 spheres.
+
+Not copied either: the original's envelope, the hull of 10,000 random ray exits from
+the spheres' centre of mass (random, and smaller than the hull of the spheres: porosity
+0.006–0.008 lower; :mod:`scarlet_spheres.sampled_envelope` measures it), and its
+overlap test, which misses a sphere lying inside another.
 
 Known defects of the original code that the preset does *not* copy: its shape-by-size
-test made every 27Sk21 coating particle a fine-ash ellipsoid (54 of the 750 should be
-coarse ash; the ``paper`` validation family has a row that emulates it), and its
+test (``if closet.vector_coat_sizes_mu > 63``, on the whole size vector, so always false)
+made every 27Sk21 coating particle a fine-ash ellipsoid, the 54 of 63 µm and more at the
+coarse-ash length (d·(1.14·1.35)^(1/3)) and so with about half their volume; emulate it
+with ``shape = "fine_ash"`` and ``size_as = "coarse_ash"`` in the ≥ 63 µm ``[[coating]]``
+entry (the ``paper`` validation family has that row), and its
 particle-pair script runs with one sphere per particle, which cannot have produced the
 published figure (the preset's pairs use 300).
 """
@@ -71,18 +87,20 @@ PRESETS: dict[str, dict[str, Any]] = {
         "sizes.kind": "equivalent_diameter",
         "spheres.radius_rule": "vertex",
         "spheres.n_candidates": 11,
+        "spheres.contact": "stepping",
         "spheres.step": 0.01,
         "spheres.fine_step": 0.0005,
+        "spheres.stepping_start": "ray_exit",
+        "spheres.outward_steps": "growing",
     },
 }
 
-#: Preset name -> built-in shape name -> backend -> per-shape options.
+#: Preset name -> built-in shape name -> "shape" (the shape's own parameters) or a backend
+#: name -> the values filled in.
 SHAPE_PRESETS: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
     "scarlet-1.0": {
-        "fine_ash": {"spheres": {"n_spheres": 15, "n_candidates": 200}},
-        "coarse_ash": {
-            "spheres": {"n_spheres": 30, "first_sphere": "random", "packing_variant": 14}
-        },
+        "fine_ash": {"shape": {"mesh": "scarlet-1.0"}, "spheres": {"filling": "stored"}},
+        "coarse_ash": {"shape": {"mesh": "scarlet-1.0"}, "spheres": {"filling": "stored"}},
     },
 }
 
@@ -98,8 +116,11 @@ def preset_fills(doc: Mapping[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        Dotted key -> value; empty without a preset. A per-shape option is filled only
-        when neither the shape's sub-table nor the backend's top-level table sets it.
+        Dotted key -> value; empty without a preset. A shape parameter is filled only
+        when the shape table does not set it; a per-shape backend option only when
+        neither the shape's sub-table nor the backend's top-level table sets it. A shape
+        table that sets one of the preset's shape parameters to another value (say
+        ``mesh = "icosphere"``) gets none of the preset's per-shape values.
 
     Raises
     ------
@@ -121,8 +142,16 @@ def preset_fills(doc: Mapping[str, Any]) -> dict[str, Any]:
     for prefix, table in tables:
         if not isinstance(table, Mapping):
             continue
-        for backend, options in SHAPE_PRESETS[name].get(table.get("shape"), {}).items():
+        presets = SHAPE_PRESETS[name].get(table.get("shape"), {})
+        own = presets.get("shape", {})
+        if any(field in table and table[field] != value for field, value in own.items()):
+            continue  # another variant of the shape: the preset's per-shape values are its
+        for backend, options in presets.items():
             for field, value in options.items():
+                if backend == "shape":
+                    if field not in table:
+                        fills[f"{prefix}.{field}"] = value
+                    continue
                 general = f"{backend}.{field}"
                 if lookup(table, general) is None and lookup(doc, general) is None:
                     fills[f"{prefix}.{general}"] = value
