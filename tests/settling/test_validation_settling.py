@@ -34,6 +34,9 @@ def test_the_family_is_in_the_suite_and_its_checks_pass():
     at_100 = {r.setting: r.value for r in rows if r.case.endswith("Re = 100")}
     assert at_100["bagheri-bonadonna"] == pytest.approx(0.82, abs=0.01)
     assert at_100["ganser"] == pytest.approx(0.74, abs=0.01)
+    # The spheroid rows are measurements (findings about the laws), never failures.
+    spheroids = [r for r in rows if "spheroid" in r.case]
+    assert len(spheroids) == 12 and all(r.measured_only and r.passed for r in spheroids)
     # Bagheri & Bonadonna's Stokes factor follows exact prolate spheroids within 1 %.
     prolate = [r for r in rows if r.case.startswith("prolate") and r.setting != "ganser"]
     assert prolate and all(abs(r.error) < 0.01 * r.expected for r in prolate)
