@@ -296,7 +296,10 @@ class OptionTable:
                 f"{self.title}: unknown parameter {', '.join(map(repr, unknown))} "
                 f"(accepted: {', '.join(map(repr, sorted(self.names))) or 'none'})"
             )
-        return f"{self.title} unknown field(s): {', '.join(unknown)} (known fields: {known})"
+        return (
+            f"{self.title} unknown field(s): {', '.join(map(repr, unknown))} "
+            f"(known fields: {known})"
+        )
 
 
 def options_from_defaults(

@@ -12,11 +12,14 @@ from __future__ import annotations
 
 from functools import cache
 from importlib import resources
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from scarlet.placements import ShapeSpec
+
+if TYPE_CHECKING:
+    import trimesh
 
 #: Value of the ash shapes' ``mesh`` parameter that selects the stored polyhedron.
 STORED_MESH = "scarlet-1.0"
@@ -33,6 +36,8 @@ def _stored(name: str) -> dict[str, np.ndarray]:
 
 def stored_mesh(name: str) -> trimesh.Trimesh:
     """The study's polyhedron of built-in ``name`` (``fine_ash`` or ``coarse_ash``), µm."""
+    import trimesh  # here: the config imports this module for its names only
+
     data = _stored(name)
     return trimesh.Trimesh(
         vertices=data["vertices"], faces=data["faces"].astype(np.int64), process=False

@@ -70,7 +70,7 @@ def test_overrides_set_dotted_fields(tmp_path):
         ("seed = 4", "cone_aperture_deg = -1.0", r"Ω must be between 0 and 180"),
         ("seed = 4", "n_rays = 0", r"\[placement\] n_rays"),
         ("seed = 4", 'seed = "one"', r"\[placement\] seed = 'one': expected int"),
-        ("seed = 4", "bogus = 1", r"\[placement\] unknown field\(s\): bogus"),
+        ("seed = 4", "bogus = 1", r"\[placement\] unknown field\(s\): 'bogus'"),
         ("seed = 4", 'orientation = "random"', r"\[placement\] orientation"),
         ("seed = 4", "direction = [0, 0, 0]", r"\[placement\] direction"),
         (

@@ -46,7 +46,7 @@ def test_resolve_fills_defaults_and_converts_ints_to_floats():
         ({"need": "y", "mode": "c"}, r"\[t\] mode = 'c': must be one of \"a\", \"b\""),
         ({"need": "y", "flag": 1}, r"\[t\] flag = 1: expected bool"),
         ({}, r"\[t\] needs field 'need'"),
-        ({"need": "y", "extra": 1}, r"\[t\] unknown field\(s\): extra \(known fields: cap, "),
+        ({"need": "y", "extra": 1}, r"\[t\] unknown field\(s\): 'extra' \(known fields: cap, "),
     ],
 )
 def test_bad_values_name_the_table_and_field(table, message):

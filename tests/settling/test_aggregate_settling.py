@@ -73,7 +73,7 @@ def test_an_ellipsoid_core_alone_matches_the_closed_forms_in_both_envelopes():
         ({"fluid": "water", "temperature_K": 300.0}, r"temperature_K applies to air only"),
         ({"law": "stokes"}, r"\[settling\] law = 'stokes'"),
         ({"gravity": 0.0}, r"\[settling\] gravity = 0.0"),
-        ({"colour": 1}, r"\[settling\] unknown field\(s\): colour"),
+        ({"colour": 1}, r"\[settling\] unknown field\(s\): 'colour'"),
     ],
 )
 def test_bad_settling_tables_are_refused_naming_the_field(table, message):
