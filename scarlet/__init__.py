@@ -13,17 +13,12 @@ Typical use::
     scarlet.write_outputs(result, "out/")
 """
 
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING
 
 from scarlet.runtime.lazy import lazy_exports
 
-try:
-    __version__ = version("scarlet-aggregates")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0"
-
 if TYPE_CHECKING:  # the names below, for type checkers and editors
+    from scarlet._version import __version__
     from scarlet.config.build_config import BuildConfig, load_config
     from scarlet.errors import ConfigError, ScarletError, ShapeError
     from scarlet.growth.driver import BuildResult, grow
@@ -34,6 +29,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and editors
 #: ``import scarlet`` (and every command that needs only a part of it, such as
 #: ``scarlet --help``) does not pay for the geometry libraries.
 _EXPORTS = {
+    "__version__": "scarlet._version",
     "Aggregate": "scarlet.placements",
     "BuildConfig": "scarlet.config.build_config",
     "BuildResult": "scarlet.growth.driver",

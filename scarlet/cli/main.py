@@ -86,6 +86,22 @@ COMMANDS: dict[str, tuple[str, Command]] = {
 }
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: print ``scarlet <version>`` and exit.
+
+    The version (read from the installed distribution's metadata) is looked up only
+    when asked for.
+    """
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any, **kwargs: Any) -> None:
+        from scarlet import __version__
+
+        parser.exit(message=f"scarlet {__version__}\n")
+
+
 def parser(command: str | None = None) -> argparse.ArgumentParser:
     """The argument parser of the ``scarlet`` command.
 
@@ -97,13 +113,11 @@ def parser(command: str | None = None) -> argparse.ArgumentParser:
         quick); ``""`` declares none. ``None`` declares every subcommand's options (for
         documentation).
     """
-    from scarlet import __version__
-
     top = argparse.ArgumentParser(
         prog="scarlet",
         description="Grow virtual aggregates by central collisions (SCARLET-1.0 in Python).",
     )
-    top.add_argument("--version", action="version", version=f"scarlet {__version__}")
+    top.add_argument("--version", action=_VersionAction, help="show the version and exit")
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (help_text, (configure, run)) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)

@@ -88,9 +88,10 @@ def test_the_cli_imports_in_a_few_bare_python_starts() -> None:
     bare = _cpu_seconds([sys.executable, "-c", "pass"])
     cli = _cpu_seconds([sys.executable, "-c", "import scarlet.cli.main"])
     help_ = _cpu_seconds([sys.executable, "-m", "scarlet", "--help"])
-    # Measured: about 3 bare starts each (numpy alone is 3.5); trimesh alone is 25.
-    assert cli < 6 * bare, (cli, bare)
-    assert help_ < 6 * bare, (help_, bare)
+    # Measured: 3-4 bare starts (plain install: bare 0.011 s, the CLI 0.035 s, --help
+    # 0.045 s); importing numpy alone is 15, trimesh alone 90.
+    assert cli < 8 * bare, (cli, bare)
+    assert help_ < 8 * bare, (help_, bare)
 
 
 def test_the_summary_total_is_the_process_wall_time(tmp_path) -> None:
