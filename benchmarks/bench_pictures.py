@@ -1,7 +1,7 @@
 """Pictures benchmark (not a test): ``python benchmarks/bench_pictures.py [--repeat N]``.
 
 Times the pictures phase of the demo build (``scarlet build --demo``: 250 particles,
-``aggregate.png`` with two 800-pixel views and ``porosity.png``), with numba and without
+``aggregate.png`` with two 700-pixel views and ``porosity.png``), with numba and without
 (``SCARLET_NO_JIT=1``). Each repetition runs in a fresh process that grows the demo
 aggregate, then writes the pictures, so that the phase pays for importing matplotlib as
 a build does. Reports the phase's CPU time (less sensitive than the wall time to a

@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.ticker import MaxNLocator
 
 from scarlet.errors import ScarletError
-from scarlet.plotting.figure import new_figure, save_figure
+from scarlet.plotting.figure import new_figure, save_figure, set_margins
 
 _HISTORY_PLOTTED = ("n_particles", "porosity", "size")
 
@@ -105,8 +105,10 @@ def plot_history(
     x, porosity = columns["n_particles"], columns["porosity"]
     size = columns.get("size")
     panels = 2 if size is not None else 1
-    fig = new_figure(7.0, 3.0 + 2.4 * panels)
+    fig = new_figure(7.0, 3.0 + 2.4 * panels, constrained=False)
     axes = fig.subplots(panels, 1, sharex=True, squeeze=False)[:, 0]
+    # Room for five-digit tick labels and the axis label on the left, the x label below.
+    set_margins(fig, left=1.0, right=0.25, top=0.75 if title else 0.4, bottom=0.6, gap=0.2)
     style = _line_style(len(x))
 
     axes[0].plot(x, porosity, color="tab:blue", lw=1.4, **style)
@@ -126,7 +128,7 @@ def plot_history(
         )
     if size is not None:
         axes[1].plot(x, size, color="tab:brown", lw=1.4, **style)
-        axes[1].set_ylabel("aggregate size $D_{agg}$" + (f" ({unit})" if unit else ""))
+        axes[1].set_ylabel("aggregate size D_agg" + (f" ({unit})" if unit else ""))
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel(xlabel)

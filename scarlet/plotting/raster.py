@@ -1,10 +1,12 @@
-"""The z-buffer rasteriser and the shading of one view of a triangle soup.
+"""The z-buffer scan and the shading of one view of a triangle soup.
 
-Each triangle is cut into the spans of pixel centres it covers on its rows, all
-triangles at once in numpy (no loop over triangles, no pixel of a bounding box tested
-in vain), the nearest surface wins each pixel, surfaces are Lambert-shaded from a key
-and a weak fill light with normals interpolated across each face (sharp creases, as on
-cubes and sponges, keep their face normals), farther surfaces are slightly darkened
+Band by band of rows, each triangle crossing the band is cut into the spans of pixel
+centres it covers on its rows, all triangles at once in numpy (no loop over triangles,
+no pixel of a bounding box tested in vain), and the nearest surface wins each pixel;
+the band's buffers are a few rows high, so they stay in the cache. Surfaces are
+Lambert-shaded from a key and a weak fill light at the corners of each face, with
+normals smoothed across faces (sharp creases, as on cubes and sponges, keep their face
+normals), and the light interpolated across it; farther surfaces are slightly darkened
 (depth cue), each particle's outline is inked where the visible particle changes, and
 the image is supersampled 2× for smooth edges.
 """
@@ -33,7 +35,7 @@ _SUPERSAMPLE = 2
 _CREASE_DEG = 35.0
 _CHUNK_CANDIDATES = 1 << 16
 _EDGE_TOLERANCE = 1e-9
-_BAND_ROWS = 32  # rows shaded at a time; a multiple of _SUPERSAMPLE
+_BAND_ROWS = 32  # rows scanned and shaded at a time; a multiple of _SUPERSAMPLE
 
 
 def view_basis(elevation: float, azimuth: float) -> np.ndarray:
@@ -62,10 +64,11 @@ def to_view(vertices: np.ndarray, basis: np.ndarray) -> np.ndarray:
     )
 
 
-def rasterise(
-    u: np.ndarray, v: np.ndarray, depth: np.ndarray, faces: np.ndarray, size: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Z-buffer scan conversion of front-facing triangles into a ``size`` × ``size`` raster.
+class FrontFaces:
+    """The front-facing triangles of one view, ready to be scanned band of rows by band.
+
+    Each band is scanned into buffers of its own rows only, so that a picture is drawn
+    with buffers a few rows high, which stay in the cache, instead of whole frames.
 
     Parameters
     ----------
@@ -78,72 +81,88 @@ def rasterise(
     size
         Raster width and height in pixels.
 
-    Returns
-    -------
-    depth_buffer, face_buffer, planes
-        Flat (size²,) nearest depth (``-inf`` where empty) and index into ``faces`` of
-        the visible triangle (``-1`` where empty); (6, F) barycentric planes of every
-        face (:func:`barycentric` gives the weights of its corners at pixel centres).
+    Attributes
+    ----------
+    index
+        (V,) indices into ``faces`` of the front-facing triangles that cover a pixel
+        row and column of the raster; the scans number them by position in ``index``.
+    planes
+        (9, V) coefficients of the barycentric weights of corners 0 and 1 and of the
+        depth, each as ``a·u + b·v + c`` (:func:`barycentric` uses the first six).
     """
-    tu, tv, tz = u[faces], v[faces], depth[faces]
-    u0, u1, u2 = tu.T
-    v0, v1, v2 = tv.T
-    area2 = (u1 - u0) * (v2 - v0) - (u2 - u0) * (v1 - v0)
-    # (Element-wise minima of the corners: a reduction along rows of three is slower.)
-    jmin = np.clip(np.ceil(np.minimum(np.minimum(u0, u1), u2) - 0.5), 0, size).astype(np.int64)
-    jmax = np.clip(np.floor(np.maximum(np.maximum(u0, u1), u2) - 0.5), -1, size - 1).astype(
-        np.int64
-    )
-    imin = np.clip(np.ceil(np.minimum(np.minimum(v0, v1), v2) - 0.5), 0, size).astype(np.int64)
-    imax = np.clip(np.floor(np.maximum(np.maximum(v0, v1), v2) - 0.5), -1, size - 1).astype(
-        np.int64
-    )
-    width = np.maximum(jmax - jmin + 1, 0)
-    height = np.maximum(imax - imin + 1, 0)
-    # The row axis points down, so a face wound counter-clockwise seen from the viewer has
-    # a negative screen area: keep those (back faces of closed bodies are hidden anyway).
-    visible = np.nonzero((area2 < -1e-12) & (width > 0) & (height > 0))[0]
-    depth_buffer = np.full(size * size, -np.inf)
-    local_buffer = np.full(size * size, -1, dtype=np.int64)
-    face_planes = np.zeros((6, len(faces)))
-    if len(visible) == 0:
-        return depth_buffer, local_buffer, face_planes
-    inv = 1.0 / area2[visible]
-    u0, u1, u2, v0, v1, v2 = (a[visible] for a in (u0, u1, u2, v0, v1, v2))
-    z0, z1, z2 = tz[visible].T
-    # Barycentric weights of corners 0 and 1, and the depth, as planes a·u + b·v + c.
-    a0, b0, c0 = -(v2 - v1) * inv, (u2 - u1) * inv, ((v2 - v1) * u1 - (u2 - u1) * v1) * inv
-    a1, b1, c1 = -(v0 - v2) * inv, (u0 - u2) * inv, ((v0 - v2) * u2 - (u0 - u2) * v2) * inv
-    dz0, dz1 = z0 - z2, z1 - z2
-    az, bz, cz = a0 * dz0 + a1 * dz1, b0 * dz0 + b1 * dz1, z2 + c0 * dz0 + c1 * dz1
-    planes = np.stack([a0, b0, c0, a1, b1, c1, az, bz, cz])
-    jmin, jmax, imin = jmin[visible], jmax[visible], imin[visible]
-    height = height[visible]
-    for first, last in _chunks(height * width[visible]):
-        pixel, owner, z = _covered_pixels(
-            planes[:, first:last],
-            jmin[first:last],
-            jmax[first:last],
-            imin[first:last],
-            height[first:last],
-            size,
-        )
-        owner += first
-        np.maximum.at(depth_buffer, pixel, z)
-        wins = z >= depth_buffer[pixel]
-        local_buffer[pixel[wins]] = owner[wins]
 
-    hit = np.nonzero(local_buffer >= 0)[0]
-    face_buffer = local_buffer
-    face_buffer[hit] = visible[local_buffer[hit]]
-    face_planes[:, visible] = planes[:6]
-    return depth_buffer, face_buffer, face_planes
+    def __init__(
+        self, u: np.ndarray, v: np.ndarray, depth: np.ndarray, faces: np.ndarray, size: int
+    ) -> None:
+        tu, tv, tz = u[faces], v[faces], depth[faces]
+        u0, u1, u2 = tu.T
+        v0, v1, v2 = tv.T
+        area2 = (u1 - u0) * (v2 - v0) - (u2 - u0) * (v1 - v0)
+        # (Element-wise minima of the corners: a reduction along rows of three is slower.)
+        jmin = np.clip(np.ceil(np.minimum(np.minimum(u0, u1), u2) - 0.5), 0, size)
+        jmax = np.clip(np.floor(np.maximum(np.maximum(u0, u1), u2) - 0.5), -1, size - 1)
+        imin = np.clip(np.ceil(np.minimum(np.minimum(v0, v1), v2) - 0.5), 0, size)
+        imax = np.clip(np.floor(np.maximum(np.maximum(v0, v1), v2) - 0.5), -1, size - 1)
+        # The row axis points down, so a face wound counter-clockwise seen from the viewer
+        # has a negative screen area: keep those (back faces of closed bodies are hidden).
+        self.index = np.nonzero((area2 < -1e-12) & (jmax >= jmin) & (imax >= imin))[0]
+        self.size = size
+        front = self.index
+        inv = 1.0 / area2[front]
+        u0, u1, u2, v0, v1, v2 = (a[front] for a in (u0, u1, u2, v0, v1, v2))
+        z0, z1, z2 = tz[front].T
+        # Barycentric weights of corners 0 and 1, and the depth, as planes a·u + b·v + c.
+        a0, b0, c0 = -(v2 - v1) * inv, (u2 - u1) * inv, ((v2 - v1) * u1 - (u2 - u1) * v1) * inv
+        a1, b1, c1 = -(v0 - v2) * inv, (u0 - u2) * inv, ((v0 - v2) * u2 - (u0 - u2) * v2) * inv
+        dz0, dz1 = z0 - z2, z1 - z2
+        az, bz, cz = a0 * dz0 + a1 * dz1, b0 * dz0 + b1 * dz1, z2 + c0 * dz0 + c1 * dz1
+        self.planes = np.stack([a0, b0, c0, a1, b1, c1, az, bz, cz])
+        self._jmin, self._jmax = jmin[front].astype(np.int64), jmax[front].astype(np.int64)
+        self._imin, self._imax = imin[front].astype(np.int64), imax[front].astype(np.int64)
+
+    def scan(self, top: int, bottom: int) -> tuple[np.ndarray, np.ndarray]:
+        """Z-buffer scan conversion of rows ``top … bottom - 1``.
+
+        Returns
+        -------
+        depth, nearest
+            Flat ((bottom - top) · size,) nearest depth (``-inf`` where empty) and the
+            position in :attr:`index` of the triangle seen there (``-1`` where empty),
+            row-major from row ``top``. Where two triangles are equally near, the later
+            one in ``faces`` is seen.
+        """
+        size = self.size
+        depth = np.full((bottom - top) * size, -np.inf)
+        nearest = np.full((bottom - top) * size, -1, dtype=np.int32)
+        # In the order of the faces, so that ties go the same way whatever the bands.
+        crossing = np.flatnonzero((self._imin < bottom) & (self._imax >= top))
+        if len(crossing) == 0:
+            return depth, nearest
+        first_row = np.maximum(self._imin[crossing], top)
+        height = np.minimum(self._imax[crossing], bottom - 1) - first_row + 1
+        width = self._jmax[crossing] - self._jmin[crossing] + 1
+        for first, last in _chunks(height * width):
+            chunk = crossing[first:last]
+            pixel, owner, z = _covered_pixels(
+                self.planes[:, chunk],
+                self._jmin[chunk],
+                self._jmax[chunk],
+                first_row[first:last],
+                height[first:last],
+                size,
+            )
+            pixel -= top * size
+            np.maximum.at(depth, pixel, z)
+            wins = z >= depth[pixel]
+            nearest[pixel[wins]] = chunk[owner[wins]]
+        return depth, nearest
 
 
 def barycentric(planes: np.ndarray, face: np.ndarray, pixel: np.ndarray, size: int) -> np.ndarray:
     """(n, 3) float32 weights of the corners of ``face`` at the centres of flat ``pixel``.
 
-    ``planes`` are those :func:`rasterise` returns; the weights are clipped to [0, 1]
+    ``planes`` are the first six rows of :attr:`FrontFaces.planes` and ``face`` positions
+    in :attr:`FrontFaces.index`; the weights are clipped to [0, 1]
     (a pixel centre on an edge may lie a hair outside its triangle).
     """
     pu, pv = pixel % size + 0.5, pixel // size + 0.5
@@ -240,6 +259,15 @@ def corner_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.where(smooth[:, :, None], corners, face_normals[:, None, :]).astype(np.float32)
 
 
+def _dot(normals: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """(F, 3) dot products of (F, 3, 3) corner normals with one direction, in float32.
+
+    As scaled components summed, not a matrix product (see :func:`to_view`).
+    """
+    d = np.asarray(direction, dtype=np.float32)
+    return normals[..., 0] * d[0] + normals[..., 1] * d[1] + normals[..., 2] * d[2]
+
+
 def _unit(vectors: np.ndarray) -> np.ndarray:
     """Rows scaled to unit length (zero rows stay zero)."""
     norm = np.linalg.norm(vectors, axis=1)
@@ -265,84 +293,79 @@ def shade_view(
     half_width: float,
     resolution: int,
 ) -> np.ndarray:
-    """Render one view to a (resolution, resolution, 4) RGBA image in [0, 1], opaque.
+    """Render one view to a (resolution, resolution, 3) RGB image in [0, 1] (white ground).
 
     ``screen`` holds the vertices in view coordinates (:func:`to_view`); the
-    image spans ``centre ± half_width`` in the first two of them. (With its alpha
-    channel matplotlib shows the image without copying it to add one.)
+    image spans ``centre ± half_width`` in the first two of them.
     """
     size = resolution * _SUPERSAMPLE
     scale = size / (2.0 * half_width)
     u = (screen[:, 0] - centre[0] + half_width) * scale
     v = (centre[1] + half_width - screen[:, 1]) * scale
-    depth_buffer, face_buffer, planes = rasterise(u, v, screen[:, 2], faces, size)
-    hit = np.nonzero(face_buffer >= 0)[0]
-    face = face_buffer[hit]
-    body = np.full(size * size, -1, dtype=np.int64)
-    body[hit] = face_body[face]
-    depth = depth_buffer[hit]
-    nearest = depth.max() if len(hit) else 0.0
-    span = nearest - depth.min() if len(hit) else 0.0
+    front = FrontFaces(u, v, screen[:, 2], faces, size)
+    image = np.ones((resolution, resolution, 3), dtype=np.float32)
+    if len(front.index) == 0:
+        return image
+    # Depth cue: surfaces darken from the nearest point of the view to the aggregate's
+    # middle plane (the visible surface lies in front of it, a little beyond at the rim).
+    nearest = float(screen[faces[front.index], 2].max())
+    middle = 0.5 * float(screen[:, 2].max() + screen[:, 2].min())
+    span = nearest - middle if nearest > middle else 1.0
+    # Lambert light at every corner (its normal smoothed across the faces around it, or
+    # the face's own on a crease: corner_normals), interpolated across the face. The
+    # faces are a pixel or a few across; on the demo's picture this differs from the
+    # light of the interpolated normal by a quarter of a grey level on average.
+    normals = corner_normals[front.index]
     key = np.asarray(_KEY_DIRECTION) @ basis
-    key = (key / np.linalg.norm(key)).astype(np.float32)
-    toward = basis[2].astype(np.float32)
-    # One row per face: its corners' normals (x, y, z of corner 0, 1, 2), then its colour.
-    table = np.column_stack([corner_normals.reshape(-1, 9), colours[face_body]])
+    light = (
+        _AMBIENT
+        + _KEY_LIGHT * np.maximum(_dot(normals, key / np.linalg.norm(key)), 0.0)
+        + _FILL_LIGHT * np.maximum(_dot(normals, basis[2]), 0.0)
+    )
+    # One row per front face: the light at its corners 0, 1, 2, then its colour.
+    body_of = face_body[front.index]
+    table = np.column_stack([light, colours[body_of]]).astype(np.float32)
+    planes = front.planes[:6]
 
-    # Band by band of rows, so that every array stays small enough for the cache.
-    image = np.ones((resolution, resolution, 4), dtype=np.float32)
-    tops = range(0, size, _BAND_ROWS)
-    starts = np.searchsorted(hit, [*(top * size for top in tops), size * size])
-    for band, top in enumerate(tops):
+    # Band by band of rows, each scanned with the rows just above and below it (the
+    # outline looks at them), so that every buffer stays small enough for the cache.
+    for top in range(0, size, _BAND_ROWS):
         bottom = min(top + _BAND_ROWS, size)
-        first, last = starts[band], starts[band + 1]
-        rows = table[face[first:last]]
-        w0, w1, w2 = barycentric(planes, face[first:last], hit[first:last], size).T
-        # The normal interpolated across the face, then its length.
-        mx, my, mz = (w0 * rows[:, k] + w1 * rows[:, k + 3] + w2 * rows[:, k + 6] for k in range(3))
-        length = np.sqrt(mx * mx + my * my + mz * mz)
-        inverse = np.divide(1.0, length, out=np.zeros_like(length), where=length > 0)
-        light = (
-            _AMBIENT
-            + _KEY_LIGHT * np.maximum((mx * key[0] + my * key[1] + mz * key[2]) * inverse, 0.0)
-            + _FILL_LIGHT
-            * np.maximum((mx * toward[0] + my * toward[1] + mz * toward[2]) * inverse, 0.0)
-        )
-        cue = 1.0 - _DEPTH_CUE * (nearest - depth[first:last]) / (span if span > 0 else 1.0)
+        above, below = max(top - 1, 0), min(bottom + 1, size)
+        depth, seen = front.scan(above, below)
+        band = slice((top - above) * size, (bottom - above) * size)
+        inside = np.flatnonzero(seen[band] >= 0)
+        face = seen[band][inside]
+        rows = table[face]
+        w0, w1, w2 = barycentric(planes, face, inside + top * size, size).T
+        shade = w0 * rows[:, 0] + w1 * rows[:, 1] + w2 * rows[:, 2]
+        cue = 1.0 - _DEPTH_CUE * np.clip((nearest - depth[band][inside]) / span, 0.0, 1.0)
         pixels = np.ones(((bottom - top) * size, 3), dtype=np.float32)
-        pixels[hit[first:last] - top * size] = (
-            rows[:, 9:] * (light * cue.astype(np.float32))[:, None]
-        )
+        pixels[inside] = rows[:, 3:] * (shade * cue.astype(np.float32))[:, None]
         pixels = pixels.reshape(bottom - top, size, 3)
-        pixels[_outline(body, depth_buffer, size, top, bottom)] *= _OUTLINE
-        image[top // _SUPERSAMPLE : bottom // _SUPERSAMPLE, :, :3] = downsample(
-            pixels, _SUPERSAMPLE
-        )
+        body = np.where(seen >= 0, body_of[seen], -1).reshape(-1, size)
+        outline = _outline(body, depth.reshape(-1, size))
+        pixels[outline[top - above : bottom - above]] *= _OUTLINE
+        image[top // _SUPERSAMPLE : bottom // _SUPERSAMPLE] = downsample(pixels, _SUPERSAMPLE)
     return image
 
 
-def _outline(
-    body: np.ndarray, depth_buffer: np.ndarray, size: int, top: int, bottom: int
-) -> np.ndarray:
-    """(bottom - top, size) mask of the outline pixels of rows ``top … bottom - 1``.
+def _outline(body: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """(rows, columns) mask of the outline pixels of a band of rows.
 
     Where the visible body changes between two neighbouring pixels the farther one is
-    outline (background, depth ``-inf``, counts as farthest); the rows just above and
-    below the band are looked at as neighbours.
+    outline (background, body ``-1`` and depth ``-inf``, counts as farthest).
     """
-    above, below = max(top - 1, 0), min(bottom + 1, size)
-    bodies = body[above * size : below * size].reshape(-1, size)
-    depths = depth_buffer[above * size : below * size].reshape(-1, size)
-    edge = np.zeros(bodies.shape, dtype=bool)
+    edge = np.zeros(body.shape, dtype=bool)
     for a, b in (
         ((slice(None), slice(None, -1)), (slice(None), slice(1, None))),
         ((slice(None, -1), slice(None)), (slice(1, None), slice(None))),
     ):
-        differs = bodies[a] != bodies[b]
-        a_farther = depths[a] < depths[b]
+        differs = body[a] != body[b]
+        a_farther = depth[a] < depth[b]
         edge[a] |= differs & a_farther
         edge[b] |= differs & ~a_farther
-    return edge[top - above : top - above + bottom - top]
+    return edge
 
 
 def downsample(image: np.ndarray, factor: int) -> np.ndarray:

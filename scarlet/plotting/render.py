@@ -2,8 +2,9 @@
 
 The picture is not drawn with ``mplot3d`` (which sorts whole polygons, is slow, and gets
 the depth order of interlocking particles wrong) but rasterised with a vectorised
-z-buffer (:mod:`scarlet.plotting.raster`) and shown on an Agg figure
-(:mod:`scarlet.plotting.figure`) with a scale bar, an axis triad and a legend per view.
+z-buffer (:mod:`scarlet.plotting.raster`) and laid out pixel for pixel on a page
+(:mod:`scarlet.plotting.page`) with a heading, an axis triad and a scale bar per view and
+a legend of the colours.
 Above ``max_triangles`` faces the meshes are simplified (:mod:`scarlet.plotting.soup`):
 :func:`plot_placements` once per shape and size class, :func:`plot_aggregate` on the
 placed meshes themselves.
@@ -17,11 +18,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
-from matplotlib.axes import Axes
-from matplotlib.patches import Patch
-from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from scarlet.plotting.figure import new_figure, save_figure
+from scarlet.plotting.page import Panel, image_format, write_page
 from scarlet.plotting.raster import (
     COATING_COLOUR,
     CORE_COLOUR,
@@ -41,9 +39,6 @@ DEFAULT_VIEWS = ((25.0, -60.0), (-25.0, 120.0))
 """(elevation, azimuth) in degrees of the default views: a front-oblique view and the
 view from the diametrically opposite side, so that the whole surface is seen."""
 
-_TRIAD_POINTS = 18.0
-_LEGEND_STRIP = 0.32  # room below each view for the scale bar and the triad
-
 
 def _nice_length(target: float) -> float:
     """The largest 1, 2 or 5 × 10^k not above ``target`` (a scale-bar length)."""
@@ -51,41 +46,10 @@ def _nice_length(target: float) -> float:
     return float(max(m for m in (1.0, 2.0, 5.0) if m * decade <= target) * decade)
 
 
-def _draw_triad(ax: Axes, basis: np.ndarray) -> None:
-    """A small x/y/z orientation glyph in the lower-left corner of ``ax``."""
-    origin = (0.06, 0.07)
-    for k, (name, colour) in enumerate((("x", "tab:red"), ("y", "tab:green"), ("z", "tab:blue"))):
-        offset = _TRIAD_POINTS * basis[:2, k]
-        ax.annotate(
-            "",
-            xy=origin,
-            xycoords="axes fraction",
-            xytext=offset,
-            textcoords="offset points",
-            arrowprops={
-                "arrowstyle": "<|-",
-                "color": colour,
-                "lw": 1.2,
-                "shrinkA": 0,
-                "shrinkB": 0,
-            },
-        )
-        ax.annotate(
-            name,
-            xy=origin,
-            xycoords="axes fraction",
-            xytext=1.4 * offset,
-            textcoords="offset points",
-            color=colour,
-            fontsize=8,
-            ha="center",
-            va="center",
-        )
-
-
 def _check_picture_options(
-    max_triangles: int, resolution: int, views: Sequence[tuple[float, float]]
+    path: str | Path, max_triangles: int, resolution: int, views: Sequence[tuple[float, float]]
 ) -> None:
+    image_format(path)
     if max_triangles < 1:
         raise ValueError(f"max_triangles={max_triangles}: must be at least 1")
     if resolution < 16:
@@ -117,56 +81,37 @@ def _render(
     normals = corner_normals(soup.vertices, soup.faces)
     colours = body_colours(n_bodies, core_count)
 
-    n_coating = n_bodies - core_count
-    fig = new_figure(5.6 * len(views), 6.2)
-    axes = fig.subplots(1, len(views), squeeze=False)[0]
     bar = _nice_length(0.4 * half_width)
-    for k, (ax, (elevation, azimuth)) in enumerate(zip(axes, views, strict=True)):
-        centre = 0.5 * (lows[k] + highs[k])
-        image = shade_view(
-            screens[k],
-            soup.faces,
-            soup.face_body,
-            normals,
-            colours,
-            bases[k],
-            centre,
-            half_width,
-            resolution,
-        )
-        ax.imshow(
-            image,
-            extent=(
-                centre[0] - half_width,
-                centre[0] + half_width,
-                centre[1] - half_width,
-                centre[1] + half_width,
+    panels = [
+        Panel(
+            shade_view(
+                screens[k],
+                soup.faces,
+                soup.face_body,
+                normals,
+                colours,
+                bases[k],
+                0.5 * (lows[k] + highs[k]),
+                half_width,
+                resolution,
             ),
-            interpolation="antialiased",
+            f"elevation {elevation:g}°, azimuth {azimuth:g}°",
+            bar * resolution / (2.0 * half_width),
+            f"{bar:g} {unit}".strip(),
+            bases[k][:2],
         )
-        ax.set_xlim(centre[0] - half_width, centre[0] + half_width)
-        ax.set_ylim(centre[1] - (1.0 + _LEGEND_STRIP) * half_width, centre[1] + half_width)
-        ax.set_axis_off()
-        ax.set_title(f"elevation {elevation:g}°, azimuth {azimuth:g}°", fontsize=9)
-        ax.add_artist(
-            AnchoredSizeBar(
-                ax.transData,
-                bar,
-                f"{bar:g} {unit}".strip(),
-                loc="lower right",
-                frameon=False,
-                size_vertical=half_width * 0.012,
-                pad=0.6,
-                sep=4,
-            )
-        )
-        _draw_triad(ax, bases[k])
-    fig.suptitle(title if title is not None else f"aggregate: {n_coating} coating particles")
-    handles = [Patch(color=CORE_COLOUR, label="core")] if core_count else []
+        for k, (elevation, azimuth) in enumerate(views)
+    ]
+    n_coating = n_bodies - core_count
+    legend = [(CORE_COLOUR, "core")] if core_count else []
     if n_coating:
-        handles.append(Patch(color=COATING_COLOUR, label=f"coating particles ({n_coating})"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), frameon=False)
-    save_figure(fig, path)
+        legend.append((COATING_COLOUR, f"coating particles ({n_coating})"))
+    write_page(
+        path,
+        panels,
+        title if title is not None else f"aggregate: {n_coating} coating particles",
+        legend,
+    )
 
 
 def plot_aggregate(
@@ -178,7 +123,7 @@ def plot_aggregate(
     max_triangles: int = 200_000,
     unit: str = "",
     views: Sequence[tuple[float, float]] = DEFAULT_VIEWS,
-    resolution: int = 800,
+    resolution: int = 700,
 ) -> None:
     """Write a shaded picture of meshes in world position, seen from one or more sides.
 
@@ -194,7 +139,8 @@ def plot_aggregate(
         bodies are re-oriented; the back faces of each body are culled, so an open mesh
         shows holes where its inside would be seen.
     path
-        Output image (format from the suffix, normally ``.png``), written atomically.
+        Output image (format from the suffix, normally ``.png``; any raster format
+        Pillow writes), written atomically.
     title
         Figure title; by default the number of coating particles.
     core_count
@@ -219,13 +165,13 @@ def plot_aggregate(
         If there is nothing to draw, a vertex is not finite, or an option is out of
         range.
     ScarletError
-        If the suffix of ``path`` names no image format matplotlib can write.
+        If the suffix of ``path`` names no image format Pillow writes.
     """
     if not meshes:
         raise ValueError("plot_aggregate needs at least one mesh")
     if not 0 <= core_count <= len(meshes):
         raise ValueError(f"core_count={core_count} is not between 0 and {len(meshes)}")
-    _check_picture_options(max_triangles, resolution, views)
+    _check_picture_options(path, max_triangles, resolution, views)
     soup = gather(meshes)
     if len(soup.faces) == 0:
         raise ValueError("plot_aggregate: the meshes have no triangles")
@@ -255,7 +201,7 @@ def plot_placements(
     max_triangles: int = 200_000,
     unit: str = "",
     views: Sequence[tuple[float, float]] = DEFAULT_VIEWS,
-    resolution: int = 800,
+    resolution: int = 700,
 ) -> None:
     """Write a shaded picture of an aggregate from its placement record.
 
@@ -280,9 +226,9 @@ def plot_placements(
         If a shape of the aggregate is missing from ``shapes`` or an option is out of
         range.
     ScarletError
-        If the suffix of ``path`` names no image format matplotlib can write.
+        If the suffix of ``path`` names no image format Pillow writes.
     """
-    _check_picture_options(max_triangles, resolution, views)
+    _check_picture_options(path, max_triangles, resolution, views)
     missing = [spec.label for spec in aggregate.shapes() if spec not in shapes]
     if missing:
         raise ValueError(f"plot_placements: no loaded shape for {', '.join(missing)}")

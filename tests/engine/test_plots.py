@@ -6,6 +6,7 @@ from pathlib import Path
 
 import matplotlib.image as mpimg
 import numpy as np
+import PIL.Image
 import pytest
 import trimesh
 from matplotlib.figure import Figure
@@ -72,9 +73,11 @@ def render_buffers(meshes, elevation=20.0, azimuth=30.0, size=400, half_width=2.
     scale = size / (2.0 * half_width)
     u = (screen[:, 0] + half_width) * scale
     v = (half_width - screen[:, 1]) * scale
-    depth, face, planes = raster.rasterise(u, v, screen[:, 2], faces, size)
+    front = raster.FrontFaces(u, v, screen[:, 2], faces, size)
+    depth, seen = front.scan(0, size)
+    face = np.where(seen >= 0, front.index[seen], -1)
     pixel = np.flatnonzero(face >= 0)
-    weights = raster.barycentric(planes, face[pixel], pixel, size)
+    weights = raster.barycentric(front.planes[:6], seen[pixel], pixel, size)
     return depth, face, weights, face_body, scale
 
 
@@ -161,7 +164,7 @@ def test_plot_aggregate_shows_core_and_coating(tmp_path, coated_sphere):
     out = tmp_path / "aggregate.png"
     render.plot_aggregate(coated_sphere, out, title="test", unit="µm", resolution=300)
     image = read_png(out)
-    assert image.shape[0] > 500 and image.shape[1] > 1000  # two panels side by side
+    assert image.shape[0] > 300 and image.shape[1] > 2 * 300  # two panels side by side
     assert image.std() > 0.1
     orange, grey = colour_masks(image)
     assert orange.mean() > 0.02
@@ -286,6 +289,7 @@ def test_failure_while_saving_leaves_no_file(tmp_path, monkeypatch, coated_spher
         raise OSError("disk full")
 
     monkeypatch.setattr(Figure, "savefig", half_written)
+    monkeypatch.setattr(PIL.Image.Image, "save", half_written)
     with pytest.raises(OSError, match="disk full"):
         render.plot_aggregate(coated_sphere, tmp_path / "aggregate.png", resolution=64)
     with pytest.raises(OSError, match="disk full"):

@@ -1,4 +1,4 @@
-"""The z-buffer rasteriser against a brute-force test of every pixel against every triangle."""
+"""The z-buffer scan against a brute-force test of every pixel against every triangle."""
 
 from __future__ import annotations
 
@@ -31,6 +31,13 @@ def brute_force(u, v, depth, faces, size):
     return best, np.where(np.isfinite(best), nearest, -1)
 
 
+def scan_whole(u, v, depth, faces, size):
+    """The whole raster in one band: nearest depth, index into ``faces`` (-1: empty), scan."""
+    front = raster.FrontFaces(u, v, depth, faces, size)
+    depth_buffer, seen = front.scan(0, size)
+    return depth_buffer, np.where(seen >= 0, front.index[seen], -1), front, seen
+
+
 def random_triangles(rng, n, size):
     """``n`` triangles of 1–12 pixels, some partly off the raster, random depths."""
     centres = rng.uniform(-2.0, size + 2.0, (n, 2))
@@ -47,7 +54,7 @@ def test_rasterise_matches_brute_force(monkeypatch, chunk):
     rng = np.random.default_rng(7)
     size = 48
     u, v, depth, faces = random_triangles(rng, 400, size)
-    depth_buffer, face_buffer, planes = raster.rasterise(u, v, depth, faces, size)
+    depth_buffer, face_buffer, front, seen = scan_whole(u, v, depth, faces, size)
     best, nearest = brute_force(u, v, depth, faces, size)
     # About half the triangles face away (random winding) and are culled.
     assert 0 < (face_buffer >= 0).sum() < size * size
@@ -56,7 +63,7 @@ def test_rasterise_matches_brute_force(monkeypatch, chunk):
     assert np.allclose(depth_buffer[covered], best[covered], rtol=0.0, atol=1e-9)
     assert np.isneginf(depth_buffer[~covered]).all()
     pixel = np.flatnonzero(covered)
-    weights = raster.barycentric(planes, face_buffer[pixel], pixel, size)
+    weights = raster.barycentric(front.planes[:6], seen[pixel], pixel, size)
     assert weights.shape == (covered.sum(), 3) and weights.dtype == np.float32
     assert np.allclose(weights.sum(axis=1), 1.0, atol=1e-6)
     # The weights reproduce the pixel centres from the triangle's corners.
@@ -64,12 +71,23 @@ def test_rasterise_matches_brute_force(monkeypatch, chunk):
     assert np.allclose(pu, pixel % size + 0.5, atol=1e-4)
 
 
+@pytest.mark.parametrize("band", [1, 7, 48])
+def test_bands_of_rows_scan_as_the_whole_raster(band):
+    rng = np.random.default_rng(11)
+    size = 48
+    u, v, depth, faces = random_triangles(rng, 400, size)
+    depth_buffer, _, front, seen = scan_whole(u, v, depth, faces, size)
+    parts = [front.scan(top, min(top + band, size)) for top in range(0, size, band)]
+    assert np.array_equal(np.concatenate([d for d, _ in parts]), depth_buffer)
+    assert np.array_equal(np.concatenate([s for _, s in parts]), seen)
+
+
 def test_pixels_on_a_shared_edge_are_covered_once_or_twice_but_never_missed():
     # Two triangles of a square split along its diagonal, corners on pixel centres.
     u = np.array([0.5, 8.5, 8.5, 0.5])
     v = np.array([0.5, 0.5, 8.5, 8.5])
     faces = np.array([[0, 2, 1], [0, 3, 2]])
-    _, face_buffer, _ = raster.rasterise(u, v, np.zeros(4), faces, 10)
+    _, face_buffer, _, _ = scan_whole(u, v, np.zeros(4), faces, 10)
     square = face_buffer.reshape(10, 10)[:9, :9]
     assert (square >= 0).all()
     # The diagonal's pixels go to the later triangle (ties: the later one wins).
@@ -110,6 +128,6 @@ def test_shading_does_not_depend_on_the_bands(monkeypatch, band_rows):
     banded = raster.shade_view(*arguments)
     assert np.array_equal(banded, reference)
     # Background white in the corner, outline pixels darker than any lit surface.
-    assert reference.shape == (40, 40, 4) and (reference[..., 3] == 1.0).all()
+    assert reference.shape == (40, 40, 3)
     assert (reference[0, 0] == 1.0).all()
     assert reference.min() < 0.3
