@@ -306,11 +306,13 @@ def shade_view(
     image = np.ones((resolution, resolution, 3), dtype=np.float32)
     if len(front.index) == 0:
         return image
-    # Depth cue: surfaces darken from the nearest point of the view to the aggregate's
-    # middle plane (the visible surface lies in front of it, a little beyond at the rim).
-    nearest = float(screen[faces[front.index], 2].max())
-    middle = 0.5 * float(screen[:, 2].max() + screen[:, 2].min())
-    span = nearest - middle if nearest > middle else 1.0
+    # Depth cue: surfaces darken from the nearest to the farthest corner of the faces
+    # turned to the viewer (the visible surface spans nearly all of that depth: at the
+    # silhouette the view sees the far side's rim).
+    front_depth = screen[faces[front.index], 2]
+    nearest = float(front_depth.max())
+    span = nearest - float(front_depth.min())
+    span = span if span > 0 else 1.0
     # Lambert light at every corner (its normal smoothed across the faces around it, or
     # the face's own on a crease: corner_normals), interpolated across the face. The
     # faces are a pixel or a few across; on the demo's picture this differs from the
