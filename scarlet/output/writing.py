@@ -113,7 +113,7 @@ def metrics_document(
 def write_pictures(result: BuildResult, out: Path) -> None:
     """``aggregate.png`` and ``porosity.png`` of a finished build."""
     from scarlet.config.units import length_unit_label
-    from scarlet.plotting.charts import plot_history
+    from scarlet.plotting.history import plot_history
     from scarlet.plotting.render import plot_placements
 
     growth = result.metrics.get("growth")

@@ -1,4 +1,6 @@
-"""Charts: porosity against collisions, ensemble bands and parameter series (2-D plots).
+"""Charts: ensemble bands and parameter series (2-D plots, matplotlib).
+
+(A build's own chart, porosity against collisions, is :mod:`scarlet.plotting.history`.)
 
 Each chart is drawn on the Agg canvas and written atomically
 (:mod:`scarlet.plotting.figure`).
@@ -12,131 +14,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from scarlet.errors import ScarletError
-from scarlet.plotting.figure import new_figure, save_figure, set_margins
-
-_HISTORY_PLOTTED = ("n_particles", "porosity", "size")
-
-
-def _history_columns(
-    history: Sequence[Mapping[str, float]] | Mapping[str, Sequence[float]],
-) -> dict[str, np.ndarray]:
-    """The plotted columns of a history (rows or columns) as equal-length float arrays.
-
-    ``n_particles`` and ``porosity`` are required, ``size`` is used when present; other
-    columns are ignored.
-    """
-    if isinstance(history, Mapping):
-        available = [key for key in _HISTORY_PLOTTED if key in history]
-        rows = None
-    else:
-        rows = list(history)
-        available = [key for key in _HISTORY_PLOTTED if not rows or key in rows[0]]
-    for key in _HISTORY_PLOTTED[:2]:
-        if key not in available:
-            raise ScarletError(
-                f"porosity history lacks the {key!r} column "
-                f"(needs {', '.join(_HISTORY_PLOTTED[:2])}; {_HISTORY_PLOTTED[2]!r} is optional)"
-            )
-    try:
-        if rows is None:
-            columns = {k: np.asarray(history[k], dtype=float).reshape(-1) for k in available}
-        else:
-            columns = {k: np.array([float(row[k]) for row in rows]) for k in available}
-    except KeyError as exc:
-        raise ScarletError(f"porosity history row lacks column {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise ScarletError(f"porosity history has a non-numeric value ({exc})") from None
-    lengths = {k: len(v) for k, v in columns.items()}
-    if len(set(lengths.values())) > 1:
-        raise ScarletError(f"porosity history columns differ in length: {lengths}")
-    return columns
+from scarlet.plotting.figure import new_figure, save_figure
+from scarlet.plotting.line_chart import MARKERS_UP_TO
 
 
 def _line_style(n_points: int) -> dict[str, object]:
     """Markers on short curves (a few collisions), plain lines on long ones."""
-    return {"marker": "o", "markersize": 3} if n_points <= 40 else {}
-
-
-def plot_history(
-    history: Sequence[Mapping[str, float]] | Mapping[str, Sequence[float]],
-    path: str | Path,
-    *,
-    title: str | None = None,
-    xlabel: str = "number of collisions",
-    unit: str = "",
-) -> None:
-    """Plot porosity (and aggregate size, if recorded) against the number of collisions.
-
-    This is the paper's "porosity in time" figure: one point per placed particle, x the
-    ``n_particles`` column, porosity on a fixed 0–1 axis so that runs can be compared by
-    eye. If a ``size`` column is present a second panel shows D_agg.
-
-    Parameters
-    ----------
-    history
-        Rows with ``n_particles`` (coating particles placed = collisions so far),
-        ``porosity`` and optionally ``size`` (D_agg), as in ``history.csv`` and
-        ``BuildResult.history``, or a mapping of those column names to arrays. Other
-        columns (``density``, ``radius_gyration``, ...) are ignored.
-    path
-        Output image, written atomically.
-    title
-        Figure title.
-    xlabel
-        Label of the x axis.
-    unit
-        Length unit of the sizes (e.g. ``"µm"``), shown on the D_agg axis.
-
-    Notes
-    -----
-    An empty history (an aggregate that is the core alone, which a config with no
-    coating sizes produces) is not an error: the figure is written with empty axes and
-    a note saying that no particle was placed, so that a build's output folder is
-    always complete.
-
-    Raises
-    ------
-    ScarletError
-        If a required column is missing, columns differ in length, or a value is not
-        a number.
-    """
-    columns = _history_columns(history)
-    x, porosity = columns["n_particles"], columns["porosity"]
-    size = columns.get("size")
-    panels = 2 if size is not None else 1
-    fig = new_figure(7.0, 3.0 + 2.4 * panels, constrained=False)
-    axes = fig.subplots(panels, 1, sharex=True, squeeze=False)[:, 0]
-    # Room for five-digit tick labels and the axis label on the left, the x label below.
-    set_margins(fig, left=1.0, right=0.25, top=0.75 if title else 0.4, bottom=0.6, gap=0.2)
-    style = _line_style(len(x))
-
-    axes[0].plot(x, porosity, color="tab:blue", lw=1.4, **style)
-    axes[0].set_ylim(0.0, 1.0)
-    axes[0].set_ylabel("porosity φ")
-    if len(x):
-        axes[0].set_title(f"final φ = {porosity[-1]:.3f}", loc="right", fontsize=9)
-    else:
-        axes[0].text(
-            0.5,
-            0.5,
-            "no coating particle was placed\n(the aggregate is the core alone)",
-            transform=axes[0].transAxes,
-            ha="center",
-            va="center",
-            color="0.35",
-        )
-    if size is not None:
-        axes[1].plot(x, size, color="tab:brown", lw=1.4, **style)
-        axes[1].set_ylabel("aggregate size D_agg" + (f" ({unit})" if unit else ""))
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel(xlabel)
-    axes[-1].xaxis.set_major_locator(MaxNLocator(integer=True, steps=[1, 2, 5, 10]))
-    axes[-1].set_xlim(0.0, float(x.max()) * 1.02 + 0.25 if len(x) else 1.0)
-    if title is not None:
-        fig.suptitle(title)
-    save_figure(fig, path)
+    return {"marker": "o", "markersize": 3} if n_points <= MARKERS_UP_TO else {}
 
 
 def _series_colours(n: int) -> list[tuple[float, float, float, float]]:

@@ -14,19 +14,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cache
-from importlib.util import find_spec
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageDraw, ImageFont
+from PIL import Image, ImageDraw
 
-from scarlet.errors import ScarletError
-from scarlet.files import atomic
-
-PNG_COMPRESSION = 1
-"""zlib level of the PNG files: level 1 encodes the pictures about 2.4 times faster than
-Pillow's default 6, for files about a sixth larger (the same pixels)."""
+from scarlet.plotting.images import font, image_format, save_image
 
 AXIS_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
 """RGB of the triad's x, y and z arrows (matplotlib's tab:red, tab:green, tab:blue)."""
@@ -70,28 +63,6 @@ class Panel:
     axes: np.ndarray
 
 
-def image_format(path: str | Path) -> str:
-    """The Pillow format that the suffix of ``path`` names.
-
-    Raises
-    ------
-    ScarletError
-        If Pillow writes no image format of that suffix.
-    """
-    suffix = Path(path).suffix.lower() or ".png"
-    # The common formats first (loading all of Pillow's plugins takes a tenth of a second).
-    Image.preinit()
-    if Image.EXTENSION.get(suffix) not in Image.SAVE:
-        Image.init()
-    formats = {ext: fmt for ext, fmt in Image.EXTENSION.items() if fmt in Image.SAVE}
-    if suffix not in formats:
-        raise ScarletError(
-            f"{path}: cannot write a figure as {suffix.lstrip('.')!r}; use one of "
-            + ", ".join(sorted(formats))
-        )
-    return formats[suffix]
-
-
 def write_page(
     path: str | Path,
     panels: Sequence[Panel],
@@ -117,11 +88,8 @@ def write_page(
     ScarletError
         If the suffix names no format Pillow writes (checked before anything is drawn).
     """
-    fmt = image_format(path)
-    page = compose(panels, title, legend)
-    options = {"compress_level": PNG_COMPRESSION} if fmt == "PNG" else {}
-    with atomic.atomic_path(path) as tmp:
-        page.save(tmp, format=fmt, **options)
+    image_format(path)
+    save_image(compose(panels, title, legend), path)
 
 
 def compose(
@@ -145,7 +113,7 @@ def compose(
     height = title_band + heading_band + n + strip + legend_band
     page = Image.new("RGB", (width, height), "white")
     draw = ImageDraw.Draw(page)
-    draw.text((width / 2, title_band / 2), title, fill=_TEXT, font=_font(title_px), anchor="mm")
+    draw.text((width / 2, title_band / 2), title, fill=_TEXT, font=font(title_px), anchor="mm")
     top = title_band + heading_band
     for k, panel in enumerate(panels):
         left = margin + k * (n + margin)
@@ -155,7 +123,7 @@ def compose(
             (left + n / 2, title_band + heading_band / 2),
             panel.heading,
             fill=_TEXT,
-            font=_font(heading_px),
+            font=font(heading_px),
             anchor="mm",
         )
         _scale_bar(draw, panel, right=left + n - px(8), top=top + n + px(16), scale=scale)
@@ -173,7 +141,7 @@ def _scale_bar(draw: ImageDraw.ImageDraw, panel: Panel, right: int, top: int, sc
         (right - length / 2, top + thickness + round(6 * scale)),
         panel.bar_label,
         fill=_TEXT,
-        font=_font(max(round(_LABEL_PX * scale), 6)),
+        font=font(max(round(_LABEL_PX * scale), 6)),
         anchor="mt",
     )
 
@@ -194,7 +162,7 @@ def _triad(axes: np.ndarray, scale: float, strip: int) -> Image.Image:
     origin = np.array([reach, strip * s - 0.45 * reach])
     stroke = max(round(2.4 * scale * s), s)
     head_length, head_width = 9.0 * scale * s, 3.6 * scale * s
-    font = _font(max(round(_TRIAD_LABEL_PX * scale), 6) * s)
+    label_font = font(max(round(_TRIAD_LABEL_PX * scale), 6) * s)
     screen = np.asarray(axes, dtype=float)[:2] * np.array([[1.0], [-1.0]])  # right, down
     for k in range(3):
         direction = screen[:, k]
@@ -210,7 +178,7 @@ def _triad(axes: np.ndarray, scale: float, strip: int) -> Image.Image:
                 fill=AXIS_COLOURS[k],
             )
         label = origin + 1.45 * arrow * direction
-        draw.text(tuple(label), "xyz"[k], fill=AXIS_COLOURS[k], font=font, anchor="mm")
+        draw.text(tuple(label), "xyz"[k], fill=AXIS_COLOURS[k], font=label_font, anchor="mm")
     return tile.reduce(s)
 
 
@@ -222,21 +190,13 @@ def _legend(
     scale: float,
 ) -> None:
     """Colour patches with their labels, in one row centred at ``centre``."""
-    font = _font(max(round(_LABEL_PX * scale), 6))
+    label_font = font(max(round(_LABEL_PX * scale), 6))
     patch_w, patch_h = round(40 * scale), round(16 * scale)
     gap, spacing = round(12 * scale), round(36 * scale)
-    widths = [patch_w + gap + draw.textlength(label, font=font) for _, label in entries]
+    widths = [patch_w + gap + draw.textlength(label, font=label_font) for _, label in entries]
     x = centre - (sum(widths) + spacing * (len(entries) - 1)) / 2
     for (colour, label), entry_width in zip(entries, widths, strict=True):
         rgb = tuple(round(255 * c) for c in colour)
         draw.rectangle((x, middle - patch_h / 2, x + patch_w, middle + patch_h / 2), fill=rgb)
-        draw.text((x + patch_w + gap, middle), label, fill=_TEXT, font=font, anchor="lm")
+        draw.text((x + patch_w + gap, middle), label, fill=_TEXT, font=label_font, anchor="lm")
         x += entry_width + spacing
-
-
-@cache
-def _font(size: int) -> ImageFont.FreeTypeFont:
-    """DejaVu Sans at ``size`` pixels, from matplotlib's fonts (found without importing it)."""
-    spec = find_spec("matplotlib")
-    folder = Path(next(iter(spec.submodule_search_locations)))
-    return ImageFont.truetype(str(folder / "mpl-data" / "fonts" / "ttf" / "DejaVuSans.ttf"), size)

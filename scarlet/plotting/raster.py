@@ -235,28 +235,27 @@ def corner_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     than the crease angle): then the face's own normal, so that the edges of cubes,
     sponges and crystals stay sharp and their flat faces evenly lit.
     """
-    tri = vertices[faces]
-    area_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    # In float32, which the shading uses: half the memory traffic of float64.
+    tri = vertices.astype(np.float32)[faces]
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    area_normals = np.empty((len(faces), 3), dtype=np.float32)
+    area_normals[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    area_normals[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    area_normals[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     face_normals = _unit(area_normals)
     corner_vertex = faces.reshape(-1)
-    vertex_normals = _unit(
-        np.column_stack(
-            [
-                np.bincount(
-                    corner_vertex,
-                    weights=np.repeat(area_normals[:, k], 3),
-                    minlength=len(vertices),
-                )
-                for k in range(3)
-            ]
+    vertex_normals = np.empty((len(vertices), 3), dtype=np.float32)
+    for k in range(3):
+        vertex_normals[:, k] = np.bincount(
+            corner_vertex, weights=np.repeat(area_normals[:, k], 3), minlength=len(vertices)
         )
-    )
-    corners = vertex_normals[faces]
-    agreement = np.einsum("fck,fk->fc", corners, face_normals).reshape(-1)
-    least = np.ones(len(vertices))
+    corners = _unit(vertex_normals)[faces]
+    agreement = (corners * face_normals[:, None, :]).sum(axis=2).reshape(-1)
+    least = np.ones(len(vertices), dtype=np.float32)
     np.minimum.at(least, corner_vertex, agreement)
-    smooth = (least >= np.cos(np.radians(_CREASE_DEG)))[faces]
-    return np.where(smooth[:, :, None], corners, face_normals[:, None, :]).astype(np.float32)
+    crease = (least < np.cos(np.radians(_CREASE_DEG)))[faces]
+    corners[crease] = np.broadcast_to(face_normals[:, None, :], corners.shape)[crease]
+    return corners
 
 
 def _dot(normals: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -269,8 +268,8 @@ def _dot(normals: np.ndarray, direction: np.ndarray) -> np.ndarray:
 
 
 def _unit(vectors: np.ndarray) -> np.ndarray:
-    """Rows scaled to unit length (zero rows stay zero)."""
-    norm = np.linalg.norm(vectors, axis=1)
+    """Rows scaled to unit length (zero rows stay zero), in their own precision."""
+    norm = np.sqrt((vectors * vectors).sum(axis=1))
     return vectors / np.where(norm > 0, norm, 1.0)[:, None]
 
 

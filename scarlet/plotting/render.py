@@ -19,7 +19,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import trimesh
 
-from scarlet.plotting.page import Panel, image_format, write_page
+from scarlet.plotting.images import image_format
+from scarlet.plotting.page import Panel, write_page
 from scarlet.plotting.raster import (
     COATING_COLOUR,
     CORE_COLOUR,

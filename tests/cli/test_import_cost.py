@@ -71,6 +71,17 @@ def test_a_build_without_pictures_loads_neither_matplotlib_nor_numba(tmp_path) -
     assert "trimesh" in loaded  # it did build (the shapes are meshes)
 
 
+def test_a_build_with_pictures_loads_no_matplotlib(tmp_path) -> None:
+    # Its pictures (aggregate.png, porosity.png) are drawn with Pillow.
+    out = tmp_path / "out"
+    loaded = _heavy_imports(
+        "build", str(EXAMPLES / "27Sk21_loose.toml"), "--out", str(out),
+        "--no-progress", "--set", "sizes.replicate=1", "--set", "output.stl=false",
+    )  # fmt: skip
+    assert "matplotlib" not in loaded
+    assert (out / "aggregate.png").stat().st_size > 0 and (out / "porosity.png").stat().st_size > 0
+
+
 def _cpu_seconds(command: list[str], repeats: int = 5) -> float:
     """Least CPU time (user + system) of ``command`` over ``repeats`` runs: CPU time,
     unlike wall time, hardly changes when other processes load the machine.

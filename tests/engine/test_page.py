@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from scarlet.errors import ScarletError
-from scarlet.plotting import page
+from scarlet.plotting import images, page
 from scarlet.plotting.raster import CORE_COLOUR, view_basis
 
 GREY = 0.5
@@ -72,7 +72,7 @@ def test_the_legend_shows_each_colour():
 
 @pytest.mark.parametrize(("name", "fmt"), [("a.png", "PNG"), ("a.JPG", "JPEG"), ("a", "PNG")])
 def test_the_suffix_names_the_format(name, fmt):
-    assert page.image_format(name) == fmt
+    assert images.image_format(name) == fmt
 
 
 def test_an_unknown_suffix_is_refused_with_the_choices(tmp_path):

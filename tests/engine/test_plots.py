@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 from scarlet.config.units import length_unit_label
 from scarlet.errors import ScarletError
 from scarlet.placements import Aggregate, Placement, ShapeSpec
-from scarlet.plotting import charts, raster, render
+from scarlet.plotting import charts, history, raster, render
 from scarlet.plotting import soup as soups
 from scarlet.shapes.placed_meshes import placed_meshes
 from scarlet.shapes.shape import load_shape
@@ -288,27 +288,31 @@ def test_failure_while_saving_leaves_no_file(tmp_path, monkeypatch, coated_spher
         Path(fname).write_bytes(PNG_SIGNATURE + b"truncated")
         raise OSError("disk full")
 
-    monkeypatch.setattr(Figure, "savefig", half_written)
     monkeypatch.setattr(PIL.Image.Image, "save", half_written)
     with pytest.raises(OSError, match="disk full"):
         render.plot_aggregate(coated_sphere, tmp_path / "aggregate.png", resolution=64)
     with pytest.raises(OSError, match="disk full"):
-        charts.plot_history(history_rows(5), tmp_path / "porosity.png")
+        history.plot_history(history_rows(5), tmp_path / "porosity.png")
+    monkeypatch.setattr(Figure, "savefig", half_written)
+    with pytest.raises(OSError, match="disk full"):
+        charts.plot_xy(
+            {"a": ([1.0, 2.0], [1.0, 2.0], None)}, tmp_path / "xy.png", xlabel="x", ylabel="y"
+        )
     assert list(tmp_path.iterdir()) == []
 
 
 def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
     out = tmp_path / "porosity.png"
-    charts.plot_history(history_rows(5), out)
+    history.plot_history(history_rows(5), out)
     before = out.read_bytes()
 
     def failing(self, fname, **kwargs):
         Path(fname).write_bytes(b"partial")
         raise RuntimeError("interrupted")
 
-    monkeypatch.setattr(Figure, "savefig", failing)
+    monkeypatch.setattr(PIL.Image.Image, "save", failing)
     with pytest.raises(RuntimeError):
-        charts.plot_history(history_rows(50), out)
+        history.plot_history(history_rows(50), out)
     assert out.read_bytes() == before
     assert no_leftovers(tmp_path) == []
 
@@ -320,9 +324,9 @@ def test_failure_keeps_the_previous_file(tmp_path, monkeypatch):
 
 def test_plot_history_from_rows_and_from_columns(tmp_path):
     rows = history_rows(30)
-    charts.plot_history(rows, tmp_path / "rows.png", title="run", unit="µm")
+    history.plot_history(rows, tmp_path / "rows.png", title="run", unit="µm")
     columns = {key: [row[key] for row in rows] for key in rows[0]}
-    charts.plot_history(columns, tmp_path / "columns.png")
+    history.plot_history(columns, tmp_path / "columns.png")
     a, b = read_png(tmp_path / "rows.png"), read_png(tmp_path / "columns.png")
     assert a.shape[0] > a.shape[1]  # porosity and D_agg panels stacked
     assert a.std() > 0.05 and b.std() > 0.05
@@ -333,30 +337,30 @@ def test_plot_history_porosity_only(tmp_path):
         {"n_particles": r["n_particles"], "porosity": r["porosity"], "backend": "spheres"}
         for r in history_rows(8)
     ]
-    charts.plot_history(rows, tmp_path / "p.png")
+    history.plot_history(rows, tmp_path / "p.png")
     image = read_png(tmp_path / "p.png")
     assert image.shape[1] > image.shape[0]  # one panel only
 
 
 def test_empty_history_gives_a_plot_with_a_note(tmp_path):
     out = tmp_path / "empty.png"
-    charts.plot_history([], out)
+    history.plot_history([], out)
     assert read_png(out).std() > 0.01
 
 
 def test_bad_history_is_a_clear_error(tmp_path):
     with pytest.raises(ScarletError, match="lacks column 'porosity'"):
-        charts.plot_history(
+        history.plot_history(
             [{"n_particles": 1, "porosity": 0.1}, {"n_particles": 2}], tmp_path / "x.png"
         )
     with pytest.raises(ScarletError, match="lacks the 'porosity' column"):
-        charts.plot_history([{"n_particles": 1, "density": 2.0}], tmp_path / "x.png")
+        history.plot_history([{"n_particles": 1, "density": 2.0}], tmp_path / "x.png")
     with pytest.raises(ScarletError, match="lacks the 'porosity' column"):
-        charts.plot_history({"n_particles": [1, 2]}, tmp_path / "x.png")
+        history.plot_history({"n_particles": [1, 2]}, tmp_path / "x.png")
     with pytest.raises(ScarletError, match="differ in length"):
-        charts.plot_history({"n_particles": [1, 2], "porosity": [0.1]}, tmp_path / "x.png")
+        history.plot_history({"n_particles": [1, 2], "porosity": [0.1]}, tmp_path / "x.png")
     with pytest.raises(ScarletError, match="non-numeric"):
-        charts.plot_history([{"n_particles": 1, "porosity": "high"}], tmp_path / "x.png")
+        history.plot_history([{"n_particles": 1, "porosity": "high"}], tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
 
 

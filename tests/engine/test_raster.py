@@ -131,3 +131,19 @@ def test_shading_does_not_depend_on_the_bands(monkeypatch, band_rows):
     assert reference.shape == (40, 40, 3)
     assert (reference[0, 0] == 1.0).all()
     assert reference.min() < 0.3
+
+
+def test_corner_normals_keep_creases_sharp_and_smooth_the_rest():
+    # A cube: every vertex is on a crease, so each corner takes its face's normal.
+    cube = trimesh.creation.box()
+    normals = raster.corner_normals(cube.vertices, cube.faces)
+    assert normals.shape == (12, 3, 3) and normals.dtype == np.float32
+    assert np.allclose(normals, cube.face_normals[:, None, :], atol=1e-6)
+    # A sphere: no crease, each corner takes the smoothed normal, about the radius.
+    ball = trimesh.creation.icosphere(subdivisions=3)
+    normals = raster.corner_normals(ball.vertices, ball.faces)
+    radial = (
+        ball.vertices[ball.faces] / np.linalg.norm(ball.vertices[ball.faces], axis=2)[..., None]
+    )
+    assert np.allclose(np.linalg.norm(normals, axis=2), 1.0, atol=1e-6)
+    assert np.degrees(np.arccos(np.clip((normals * radial).sum(axis=2), -1, 1))).max() < 1.0
