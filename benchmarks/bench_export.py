@@ -64,7 +64,8 @@ def _grown(work: Path, name: str, backend: str) -> Path:
     if not (folder / "placements.json").is_file():
         _scarlet(
             "build", "examples/27Sk21_loose.toml", "--backend", backend, *CASES[name],
-            "--set", "output.pictures=false", "--out", str(folder), "--overwrite",
+            "--set", "output.pictures=false", "--set", "output.stl=false",
+            "--out", str(folder), "--overwrite",
             "--no-progress",
         )  # fmt: skip
     return folder
