@@ -67,8 +67,21 @@ def nice_ticks(
 ) -> tuple[np.ndarray, int]:
     """Round tick values within [low, high] and the decimals that print them.
 
-    The step is the smallest of 1, 2, 2.5, 5 × 10^k (1, 2, 5 × 10^k and at least 1 when
-    ``integer``) that needs at most ``most`` intervals.
+    Parameters
+    ----------
+    low, high
+        The axis range.
+    most
+        The most intervals between ticks over the range.
+    integer
+        Whole-number steps only (an axis that counts things).
+
+    Returns
+    -------
+    ticks, decimals
+        The ticks: the multiples within the range of the smallest step of 1, 2, 2.5 or
+        5 × 10^k (1, 2 or 5 × 10^k and at least 1 when ``integer``) that needs at most
+        ``most`` intervals; and the decimals that print the step exactly.
     """
     span = high - low if high > low else 1.0
     raw = span / most
