@@ -81,8 +81,6 @@ def fractal_fit(
         or ``None``), ``fractal_fit_rows`` and ``fractal_fit_span`` (R_g max / min of
         the fitted rows).
     """
-    from scipy import stats
-
     volume = np.asarray(volumes, dtype=float)
     rg = np.asarray(radii_gyration, dtype=float)
     threshold = 2.0 * core_volume if smallest is None else smallest
@@ -109,6 +107,10 @@ def fractal_fit(
             rows,
             span,
         )
+    # Only here: scipy.stats takes a third of a second to import, and most builds
+    # have no fit (too few rows or too short a span).
+    from scipy import stats
+
     mass = np.log(volume[keep] / monomer_volume)
     radius = np.log(rg[keep] / monomer_radius)
     quantile = float(stats.t.ppf(0.975, rows - 2))

@@ -18,7 +18,9 @@ import pytest
 from tests.support.paths import EXAMPLES
 
 #: Libraries that cost a large part of a second each to import.
-HEAVY = ("trimesh", "scipy", "numba", "matplotlib", "fcl", "manifold3d", "coacd", "dask")
+HEAVY = (
+    "trimesh", "scipy", "scipy.stats", "numba", "matplotlib", "fcl", "manifold3d", "coacd", "dask"
+)  # fmt: skip
 
 #: Runs ``scarlet`` in this process (as the console script does) and prints, as JSON, the
 #: heavy libraries it imported.
@@ -68,6 +70,7 @@ def test_a_build_without_pictures_loads_neither_matplotlib_nor_numba(tmp_path) -
         "--no-progress", "--set", "output.pictures=false", "--set", "sizes.replicate=1",
     )  # fmt: skip
     assert "matplotlib" not in loaded and "numba" not in loaded
+    assert "scipy.stats" not in loaded  # no fractal fit: too few collisions outweigh the core
     assert "trimesh" in loaded  # it did build (the shapes are meshes)
 
 
