@@ -221,8 +221,8 @@ def _draw_panel(
         draw.line([(u, box.top), (u, box.bottom)], fill=_GRID, width=thin)
     for v in box.v(y_ticks):
         draw.line([(box.left, v), (box.right, v)], fill=_GRID, width=thin)
-    if len(x):
-        points = list(zip(box.u(x).tolist(), box.v(panel.y).tolist(), strict=True))
+    for run in _finite_runs(x, panel.y):
+        points = list(zip(box.u(x[run]).tolist(), box.v(panel.y[run]).tolist(), strict=True))
         draw.line(points, fill=panel.colour, width=round(1.4 * pt), joint="curve")
         if len(x) <= MARKERS_UP_TO:
             r = 1.5 * pt
@@ -251,6 +251,13 @@ def _draw_panel(
             font=font(round(9 * pt)),
             anchor="rd",
         )
+
+
+def _finite_runs(x: np.ndarray, y: np.ndarray) -> list[slice]:
+    """The stretches of consecutive points where x and y are finite (a curve breaks at NaN)."""
+    finite = np.isfinite(x) & np.isfinite(y)
+    edges = np.flatnonzero(np.diff(np.r_[False, finite, False].astype(np.int8)))
+    return [slice(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def _data_limits(y: np.ndarray) -> tuple[float, float]:

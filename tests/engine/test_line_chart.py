@@ -80,3 +80,22 @@ def test_the_size_panel_spans_its_data(tmp_path):
     ys = np.flatnonzero(brown.any(axis=1))
     # 5 % of the range as margin at each end: the curve spans 1/1.1 of the box.
     assert (ys.max() - ys.min()) / (lower_bottom - lower_top) == pytest.approx(1 / 1.1, abs=0.03)
+
+
+def test_a_curve_breaks_at_missing_values_and_stays_in_its_panel(tmp_path):
+    rows = [
+        {"n_particles": k, "porosity": 0.5, "size": np.nan if k in (1, 2, 6) else 10.0 + k}
+        for k in range(1, 10)
+    ]
+    out = tmp_path / "p.png"
+    history.plot_history(rows, out, unit="mm")
+    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    brown = np.all(np.abs(image - np.array(history.SIZE_COLOUR)) < 30, axis=2)
+    frames = frame_rows(image)
+    lower_top, lower_bottom = frames[frames > image.shape[0] / 2][[0, -1]]
+    rows_hit, cols_hit = np.nonzero(brown)
+    assert rows_hit.min() >= lower_top and rows_hit.max() <= lower_bottom
+    # Nothing drawn between the points 5 and 7, on either side of the missing 6.
+    left, right = np.flatnonzero(frame_rows(image.transpose(1, 0, 2)))[[0, -1]]
+    u6 = left + (6 - 0.0) / (9 * 1.02 + 0.25) * (right - left)
+    assert not brown[:, round(u6) - 3 : round(u6) + 4].any()
