@@ -93,7 +93,7 @@ def test_a_curve_breaks_at_missing_values_and_stays_in_its_panel(tmp_path):
     brown = np.all(np.abs(image - np.array(history.SIZE_COLOUR)) < 30, axis=2)
     frames = frame_rows(image)
     lower_top, lower_bottom = frames[frames > image.shape[0] / 2][[0, -1]]
-    rows_hit, cols_hit = np.nonzero(brown)
+    rows_hit = np.nonzero(brown)[0]
     assert rows_hit.min() >= lower_top and rows_hit.max() <= lower_bottom
     # Nothing drawn between the points 5 and 7, on either side of the missing 6.
     left, right = np.flatnonzero(frame_rows(image.transpose(1, 0, 2)))[[0, -1]]
