@@ -129,7 +129,9 @@ def write_pictures(result: BuildResult, out: Path) -> None:
             result.aggregate, result.shapes, out / "aggregate.png", title=title, unit=unit
         )
         bar.advance()
-        plot_history(result.history, out / "porosity.png", title=title, unit=unit)
+        plot_history(
+            result.history, out / "porosity.png", title=title, unit=unit, per_merge=bool(growth)
+        )
         bar.advance()
 
 

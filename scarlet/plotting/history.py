@@ -61,8 +61,9 @@ def plot_history(
     path: str | Path,
     *,
     title: str | None = None,
-    xlabel: str = "number of collisions",
+    xlabel: str | None = None,
     unit: str = "",
+    per_merge: bool = False,
 ) -> None:
     """Plot porosity (and aggregate size, if recorded) against the number of collisions.
 
@@ -82,9 +83,15 @@ def plot_history(
     title
         Figure title.
     xlabel
-        Label of the x axis.
+        Label of the x axis (by default "number of collisions", or for ``per_merge``
+        "monomers in the merged cluster").
     unit
         Length unit of the sizes (e.g. ``"µm"``), shown on the D_agg axis.
+    per_merge
+        The history of a cluster–cluster growth: one row per merge, ``n_particles`` the
+        merged cluster's monomers, which do not grow from row to row (all the pairs of
+        one generation, then the next). Each merge is then a point, on a logarithmic
+        axis of the cluster's monomers, instead of a curve.
 
     Notes
     -----
@@ -114,12 +121,20 @@ def plot_history(
     if size is not None:
         label = "aggregate size D_agg" + (f" ({unit})" if unit else "")
         panels.append(LinePanel(size, SIZE_COLOUR, label))
+    if per_merge:
+        x_limits = (1.0, 1.5 * float(x.max())) if len(x) else (1.0, 10.0)
+        default_label = "monomers in the merged cluster"
+    else:
+        x_limits = (0.0, float(x.max()) * 1.02 + 0.25 if len(x) else 1.0)
+        default_label = "number of collisions"
     draw_line_chart(
         path,
         x,
         panels,
-        x_limits=(0.0, float(x.max()) * 1.02 + 0.25 if len(x) else 1.0),
-        x_label=xlabel,
+        x_limits=x_limits,
+        x_label=xlabel if xlabel is not None else default_label,
         title=title,
         note="" if len(x) else "no coating particle was placed\n(the aggregate is the core alone)",
+        x_log=per_merge,
+        connect=not per_merge,
     )

@@ -115,9 +115,12 @@ class _Box:
     bottom: float
     x_limits: tuple[float, float]
     y_limits: tuple[float, float]
+    x_log: bool = False
 
     def u(self, x: np.ndarray) -> np.ndarray:
         low, high = self.x_limits
+        if self.x_log:
+            x, low, high = np.log10(x), math.log10(low), math.log10(high)
         return self.left + (x - low) / (high - low) * (self.right - self.left)
 
     def v(self, y: np.ndarray) -> np.ndarray:
@@ -134,6 +137,8 @@ def draw_line_chart(
     x_label: str,
     title: str | None = None,
     note: str = "",
+    x_log: bool = False,
+    connect: bool = True,
     width_in: float = 7.0,
     panel_in: float = 2.4,
 ) -> None:
@@ -154,6 +159,10 @@ def draw_line_chart(
         Text across the top.
     note
         Text in the middle of the top panel (e.g. why it is empty).
+    x_log
+        A logarithmic x axis (ticks at the powers of ten; ``x_limits`` positive).
+    connect
+        Join the points by lines; otherwise each point is a marker of its own.
     width_in, panel_in
         Width of the chart and height of each panel's share, in inches (the chart is
         3 inches plus ``panel_in`` per panel high).
@@ -175,7 +184,13 @@ def draw_line_chart(
     pt = _POINT * _SUPERSAMPLE  # canvas pixels per point
     if title:
         draw.text((width / 2, top / 2), title, fill=_TEXT, font=font(round(12 * pt)), anchor="mm")
-    x_ticks, x_decimals = nice_ticks(*x_limits, most=9, integer=True)
+    if x_log:
+        decades = np.arange(
+            math.ceil(math.log10(x_limits[0])), math.floor(math.log10(x_limits[1])) + 1
+        )
+        x_ticks, x_decimals = 10.0**decades, 0
+    else:
+        x_ticks, x_decimals = nice_ticks(*x_limits, most=9, integer=True)
     for k, panel in enumerate(panels):
         box_top = top + k * (box_height + gap)
         box = _Box(
@@ -185,8 +200,9 @@ def draw_line_chart(
             box_top + box_height,
             x_limits,
             panel.limits or _data_limits(panel.y),
+            x_log,
         )
-        _draw_panel(canvas, box, x, panel, x_ticks)
+        _draw_panel(canvas, box, x, panel, x_ticks, connect)
         if k == 0 and note:
             draw.multiline_text(
                 ((left + right) / 2, box.top + box_height / 2),
@@ -209,7 +225,12 @@ def draw_line_chart(
 
 
 def _draw_panel(
-    canvas: Image.Image, box: _Box, x: np.ndarray, panel: LinePanel, x_ticks: np.ndarray
+    canvas: Image.Image,
+    box: _Box,
+    x: np.ndarray,
+    panel: LinePanel,
+    x_ticks: np.ndarray,
+    connect: bool,
 ) -> None:
     """Grid, curve, frame, y ticks and labels of one panel; x ticks without labels."""
     draw = ImageDraw.Draw(canvas)
@@ -223,8 +244,9 @@ def _draw_panel(
         draw.line([(box.left, v), (box.right, v)], fill=_GRID, width=thin)
     for run in _finite_runs(x, panel.y):
         points = list(zip(box.u(x[run]).tolist(), box.v(panel.y[run]).tolist(), strict=True))
-        draw.line(points, fill=panel.colour, width=round(1.4 * pt), joint="curve")
-        if len(x) <= MARKERS_UP_TO:
+        if connect:
+            draw.line(points, fill=panel.colour, width=round(1.4 * pt), joint="curve")
+        if not connect or len(x) <= MARKERS_UP_TO:
             r = 1.5 * pt
             for u, v in points:
                 draw.ellipse((u - r, v - r, u + r, v + r), fill=panel.colour)

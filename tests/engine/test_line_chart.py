@@ -99,3 +99,20 @@ def test_a_curve_breaks_at_missing_values_and_stays_in_its_panel(tmp_path):
     left, right = np.flatnonzero(frame_rows(image.transpose(1, 0, 2)))[[0, -1]]
     u6 = left + (6 - 0.0) / (9 * 1.02 + 0.25) * (right - left)
     assert not brown[:, round(u6) - 3 : round(u6) + 4].any()
+
+
+def test_a_cluster_growth_history_is_points_on_a_log_axis(tmp_path):
+    rows = [
+        {"n_particles": n, "porosity": p}
+        for n, p in ((2, 0.2), (2, 0.3), (4, 0.4), (4, 0.45), (8, 0.6), (16, 0.7))
+    ]
+    out = tmp_path / "p.png"
+    history.plot_history(rows, out, per_merge=True)
+    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    blue = np.all(np.abs(image - np.array(history.POROSITY_COLOUR)) < 30, axis=2)
+    columns = np.flatnonzero(blue.any(axis=0))
+    groups = np.split(columns, np.flatnonzero(np.diff(columns) > 1) + 1)
+    centres = np.array([g.mean() for g in groups])
+    assert len(groups) == 4  # one column of points per size, nothing drawn between them
+    # Equal steps on a logarithmic axis: 2, 4, 8, 16 are evenly spaced.
+    assert np.allclose(np.diff(centres), np.diff(centres).mean(), atol=1.5)
