@@ -70,7 +70,7 @@ def _render(
     views: Sequence[tuple[float, float]],
     resolution: int,
 ) -> None:
-    """Shade the (already simplified) soup from every view and save the figure."""
+    """Shade the (already simplified) soup from every view and write the page."""
     soup = orient_outward(soup, n_bodies)
     # Every view is centred on the aggregate's outline; all share one scale.
     bases = [view_basis(elevation, azimuth) for elevation, azimuth in views]
