@@ -25,7 +25,12 @@ from scarlet.config.options import Option, OptionTable
 from scarlet.errors import ConfigError
 from scarlet.files import atomic
 from scarlet.files.cache import ArrayCache
-from scarlet_spheres.rule_choices import FIRST_SPHERES, OUTWARD_STEPS, STEPPING_STARTS
+from scarlet_spheres.rule_choices import (
+    FIRST_SPHERES,
+    OUTWARD_STEPS,
+    OVERLAP_TESTS,
+    STEPPING_STARTS,
+)
 
 if TYPE_CHECKING:
     from scarlet.placements import Aggregate, Placement, ShapeSpec
@@ -85,6 +90,14 @@ class SphereBackend(Backend):
             Option("outward_steps", str, "constant", "outward steps of the stepping search: "
                    "δ₂·size each, or growing m·δ₂·size (SCARLET-1.0 as coded)",
                    choices=OUTWARD_STEPS),
+            Option("overlap_test", str, "penetration", "which sphere pairs the stepping "
+                   "search counts as overlapping: any that penetrate (a sphere inside "
+                   "another included), or only those whose surfaces cross (SCARLET-1.0's "
+                   "countIntersections2020; stepping only)", choices=OVERLAP_TESTS),
+            Option("reference", str, "mesh", "each body's point that particle-cluster "
+                   "growth aims along the rays and measures from (the cone's apex at the "
+                   "core's): the mesh's centre of mass, or the volume-weighted centre of its "
+                   "spheres (SCARLET-1.0's findCenterOfMass2)", choices=("mesh", "spheres")),
             Option("envelope_points_per_sphere", int, 768, "points per sphere of the "
                    "'spheres' porosity envelope", low=8, high=100_000,
                    rule="must be an integer in [8, 100000]"),
@@ -100,10 +113,15 @@ class SphereBackend(Backend):
 
     @classmethod
     def check_options(cls, options: dict[str, Any]) -> None:
-        """fine_step ≤ step."""
+        """fine_step ≤ step; the surfaces-cross overlap test only with the stepping search."""
         step, fine = options["step"], options["fine_step"]
         if not fine <= step:
             raise ConfigError(f"[spheres] fine_step = {fine}: must be in (0, step = {step}]")
+        if options["overlap_test"] != "penetration" and options["contact"] != "stepping":
+            raise ConfigError(
+                f'[spheres] overlap_test = "{options["overlap_test"]}": only the stepping '
+                'search has it (set contact = "stepping")'
+            )
 
     @cached_property
     def _cache(self) -> ArrayCache:
@@ -117,7 +135,7 @@ class SphereBackend(Backend):
         (:func:`scarlet_spheres.body.cluster_body`).
         """
         from scarlet.shapes.stored import stored_filling
-        from scarlet_spheres.body import SphereBody
+        from scarlet_spheres.body import SphereBody, sphere_centre_of_mass
         from scarlet_spheres.clusters import group_spheres
         from scarlet_spheres.packing import sphere_packing
 
@@ -151,6 +169,9 @@ class SphereBackend(Backend):
             centres, radii = packing.centres, packing.radii
             volume_fraction, n_packed = packing.volume_fraction, packing.n_packed
         order, group_starts = group_spheres(centres, radii)
+        reference = np.zeros(3)
+        if self.options["reference"] == "spheres":
+            reference = sphere_centre_of_mass(centres, radii)
         return SphereBody(
             shape=shape,
             centres=centres[order],
@@ -159,6 +180,7 @@ class SphereBackend(Backend):
             volume_fraction=volume_fraction,
             n_packed=n_packed,
             envelope_points_per_sphere=self.options["envelope_points_per_sphere"],
+            reference=reference,
         )
 
     def new_scene(self) -> SphereScene:
@@ -171,11 +193,16 @@ class SphereBackend(Backend):
             self.options["fine_step"],
             self.options["stepping_start"],
             self.options["outward_steps"],
+            self.options["overlap_test"],
         )
 
     def envelope_points(self, body: SphereBody, placement: Placement) -> np.ndarray:
         """World points on the body's spheres whose hull is its "spheres" envelope."""
         return placement.apply(body.envelope)
+
+    def reference_point(self, body: SphereBody) -> np.ndarray:  # type: ignore[override]
+        """The body's reference point (``[spheres] reference``), shape frame."""
+        return body.reference
 
     def describe(self, body: SphereBody) -> dict[str, Any]:
         """Number of spheres used and their volume fraction of the mesh."""

@@ -23,7 +23,7 @@ candidate's bounding sphere in turn, as the one-candidate search does, so that i
 is the same bits; so does a ray-exit candidate whose line misses every sphere.
 
 With numba installed, each round's overlap tests run in a compiled kernel
-(:mod:`scarlet_spheres.compiled_overlaps`) that stops at a candidate's first penetrating
+(:mod:`scarlet_spheres.compiled_overlaps`) that stops at a candidate's first overlapping
 pair; the numpy path, which evaluates every pair, is the reference and gives the same
 answers.
 """
@@ -40,8 +40,15 @@ from scarlet.runtime.jit import AVAILABLE
 from scarlet_spheres.body import SphereBody, moving_spheres
 from scarlet_spheres.clusters import MovingSpheres
 from scarlet_spheres.contact import PAPER_START_OFFSET, ray_exit_travels
-from scarlet_spheres.impacts import dot_rows, pair_ranges, ranges, sphere_gaps, transform_points
-from scarlet_spheres.rule_choices import OUTWARD_STEPS, STEPPING_STARTS
+from scarlet_spheres.impacts import (
+    crossing_floor,
+    dot_rows,
+    pair_ranges,
+    ranges,
+    sphere_gaps,
+    transform_points,
+)
+from scarlet_spheres.rule_choices import OUTWARD_STEPS, OVERLAP_TESTS, STEPPING_STARTS
 from scarlet_spheres.sphere_set import SphereSet
 
 # Phases of a candidate's search (the first two are still searching).
@@ -59,19 +66,28 @@ class SteppingRule:
     ----------
     step, fine_step
         δ and δ₂, as fractions of the particle size.
-    start, outward
-        One of :data:`~scarlet_spheres.rule_choices.STEPPING_STARTS` and one of
-        :data:`~scarlet_spheres.rule_choices.OUTWARD_STEPS`.
+    start, outward, overlap
+        One of :data:`~scarlet_spheres.rule_choices.STEPPING_STARTS`, of
+        :data:`~scarlet_spheres.rule_choices.OUTWARD_STEPS` and of
+        :data:`~scarlet_spheres.rule_choices.OVERLAP_TESTS`.
     """
 
     step: float
     fine_step: float
     start: str = "bounding_sphere"
     outward: str = "constant"
+    overlap: str = "penetration"
 
     def __post_init__(self) -> None:
-        if self.start not in STEPPING_STARTS or self.outward not in OUTWARD_STEPS:
-            raise ValueError(f"stepping start {self.start!r} / outward {self.outward!r}: unknown")
+        if (
+            self.start not in STEPPING_STARTS
+            or self.outward not in OUTWARD_STEPS
+            or self.overlap not in OVERLAP_TESTS
+        ):
+            raise ValueError(
+                f"stepping start {self.start!r} / outward {self.outward!r} / overlap "
+                f"{self.overlap!r}: unknown"
+            )
 
 
 def compiled_kernel() -> Any:
@@ -132,19 +148,20 @@ class _Cone:
         q = self.query
         return moving_spheres(self.body, q.scale, self.rotations[i], self.starts[i], self.given[i])
 
-    def overlapping(self, live: np.ndarray, travel: np.ndarray) -> np.ndarray:
-        """Whether each candidate of ``live`` penetrates the aggregate at its ``travel``.
+    def overlapping(self, live: np.ndarray, travel: np.ndarray, test: str) -> np.ndarray:
+        """Whether each candidate of ``live`` overlaps the aggregate at its ``travel``.
 
         The test of :meth:`SphereSet.overlaps
-        <scarlet_spheres.sphere_set.SphereSet.overlaps>` (every gap < 0 at the sphere
-        level, after culling by bodies and groups), for all of ``live`` at once;
-        ``travel`` holds every candidate's travel.
+        <scarlet_spheres.sphere_set.SphereSet.overlaps>` (``test``: every gap < 0 at the
+        sphere level, or only surfaces that cross, after culling by bodies and groups),
+        for all of ``live`` at once; ``travel`` holds every candidate's travel.
         """
         tree, spheres = self.tree, self.spheres
+        crossing = test == "surfaces_cross"
         if self.kernel is not None:
             out = np.zeros(len(live), dtype=bool)
             self.kernel(
-                live, travel, self.unit, self.bound_centre, self.bound_radius,
+                live, travel, crossing, self.unit, self.bound_centre, self.bound_radius,
                 self.group_centre, self.group_radius, self.group_start, self.group_count,
                 self.centres, self.radii, self.near_start, self.near_body, tree.body_centre,
                 tree.body_radius, tree.body_groups, tree.group_centre, tree.group_radius,
@@ -186,8 +203,11 @@ class _Cone:
         candidate = candidate[which]
         position = self.centres[candidate, k] + travel[candidate, None] * self.unit[candidate]
         gaps = sphere_gaps(position - spheres.centres[j], self.radii[k] + spheres.radii[j])
+        counted = gaps < 0.0
+        if crossing:
+            counted &= gaps >= crossing_floor(self.radii[k], spheres.radii[j])
         hit = np.zeros(len(travel), dtype=bool)
-        hit[candidate[gaps < 0.0]] = True
+        hit[candidate[counted]] = True
         return hit[live]
 
     def start_travels(self, rule: SteppingRule, size: float) -> np.ndarray:
@@ -195,9 +215,11 @@ class _Cone:
         travel = np.full(len(self.starts), np.inf)
         if rule.start == "ray_exit":
             # The exit depends on the line only: the N_o orientations of a ray share it.
-            lines, inverse = np.unique(
-                np.hstack((self.starts, self.unit)), axis=0, return_inverse=True
-            )
+            # Through each candidate's reference point, as the one-candidate search's line.
+            points = transform_points(
+                self.body.reference[None], self.query.scale, self.rotations, self.starts
+            )[:, 0]
+            lines, inverse = np.unique(np.hstack((points, self.unit)), axis=0, return_inverse=True)
             exits = ray_exit_travels(self.spheres, lines[:, :3], lines[:, 3:])
             travel = exits[inverse.reshape(-1)] - size
         for i in np.flatnonzero(~np.isfinite(travel)):
@@ -239,7 +261,7 @@ def stepping_contacts(
         scale and every candidate's rotation, start and direction; the travel limit and
         the tolerance.
     rule
-        δ, δ₂, the start rule and the outward steps.
+        δ, δ₂, the start rule, the outward steps and the overlap test.
     size
         Particle size (maximum length) that the steps are relative to.
     bound
@@ -266,7 +288,7 @@ def stepping_contacts(
         live = np.flatnonzero(phase <= _OUTWARD)
         if not len(live):
             break
-        over = cone.overlapping(live, travel)
+        over = cone.overlapping(live, travel, rule.overlap)
         inward = phase[live] == _INWARD
         ahead = live[inward & ~over]
         travel[ahead] = travel[ahead] + count[ahead] * rule.step * size

@@ -7,7 +7,7 @@ it lives here, below all of them, so that none imports another for it.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING
 
@@ -83,6 +83,9 @@ class SphereBody:
         filled up first).
     envelope_points_per_sphere
         Points per sphere of the "spheres" envelope.
+    reference
+        The body's reference point in the shape frame (``[spheres] reference``): the
+        origin (the mesh's centre of mass) or :func:`sphere_centre_of_mass`.
     """
 
     shape: Shape
@@ -92,6 +95,7 @@ class SphereBody:
     volume_fraction: float
     n_packed: int
     envelope_points_per_sphere: int
+    reference: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @cached_property
     def bounds(self) -> ClusterBounds:
@@ -152,6 +156,23 @@ def cluster_body(
         envelope_points_per_sphere=members[0][0].envelope_points_per_sphere,
         members=members,
     )
+
+
+def sphere_centre_of_mass(centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Volume-weighted mean of sphere centres (SCARLET-1.0's ``findCenterOfMass2``).
+
+    Parameters
+    ----------
+    centres, radii
+        (K, 3) centres and (K,) radii.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) Σ r³·c / Σ r³: the centre of mass of the spheres as if they did not overlap.
+    """
+    weights = np.asarray(radii, dtype=float) ** 3
+    return weights @ np.asarray(centres, dtype=float) / weights.sum()
 
 
 def placed_spheres(body: SphereBody, placement: Placement) -> tuple[np.ndarray, np.ndarray]:

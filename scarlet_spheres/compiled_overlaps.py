@@ -1,13 +1,14 @@
 """Optional compiled kernel for the batched stepping search's overlap tests (numba).
 
 :func:`overlaps` answers, for each candidate of a round of
-:mod:`scarlet_spheres.batched_stepping`, whether it penetrates the aggregate at its
+:mod:`scarlet_spheres.batched_stepping`, whether it overlaps the aggregate at its
 travel: the test of :meth:`SphereSet.overlaps
 <scarlet_spheres.sphere_set.SphereSet.overlaps>` (bodies' bounding spheres, then groups',
-then sphere pairs, each gap < 0), with every gap computed by the same operations in the
+then sphere pairs, each gap < 0, or with ``crossing`` only those whose surfaces cross,
+gap ≥ −2·min(r₁, r₂)), with every gap computed by the same operations in the
 same order as the numpy path (``np.linalg.norm`` sums x², y², z² from the left, as
 :func:`~scarlet_spheres.impacts.dot_rows` does), so the answers are the same. It stops
-at a candidate's first penetrating pair, where the numpy path evaluates them all.
+at a candidate's first overlapping pair, where the numpy path evaluates them all.
 
 Set ``SCARLET_NO_JIT=1`` to use the numpy path even when numba is installed.
 """
@@ -31,6 +32,7 @@ def _gap(dx: float, dy: float, dz: float, first: float, second: float) -> float:
 def _overlaps(
     live: np.ndarray,
     travel: np.ndarray,
+    crossing: bool,
     unit: np.ndarray,
     bound_centre: np.ndarray,
     bound_radius: float,
@@ -53,9 +55,10 @@ def _overlaps(
     fixed_radii: np.ndarray,
     out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    """``out[n]``: whether candidate ``live[n]`` penetrates the aggregate at its travel.
+    """``out[n]``: whether candidate ``live[n]`` overlaps the aggregate at its travel.
 
-    Candidate i's fixed bodies are ``near_body[near_start[i]:near_start[i + 1]]``; the
+    ``crossing``: count only pairs whose surfaces cross (a sphere inside another does
+    not). Candidate i's fixed bodies are ``near_body[near_start[i]:near_start[i + 1]]``; the
     other arrays are those of :class:`scarlet_spheres.batched_stepping._Cone`.
     """
     for n in range(live.shape[0]):
@@ -89,7 +92,9 @@ def _overlaps(
                             reach = radii[k] + fixed_radii[j]
                             gap = _gap(px - fixed_centres[j, 0], py - fixed_centres[j, 1],
                                        pz - fixed_centres[j, 2], reach, 0.0)  # fmt: skip
-                            if gap < 0.0:
+                            if gap < 0.0 and (
+                                not crossing or gap >= -2.0 * min(radii[k], fixed_radii[j])
+                            ):
                                 hit = True
                                 break
                         if hit:

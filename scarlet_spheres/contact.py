@@ -25,9 +25,12 @@ Stepping (the paper's method, for reproduction and as the benchmark baseline)
         Outward steps of δ₂·size, or growing ones, m·δ₂·size at the m-th step, which
         coarsens the result to the last step taken.
 
-    The overlap test compares centre distances with radius sums, so a sphere lying
-    entirely inside another counts as overlapping (the original's intersection-circle
-    test, ``countIntersections2020``, missed that case; it is not emulated).
+    ``overlap = "penetration"`` (ours) or ``"surfaces_cross"`` (as coded)
+        Our overlap test compares centre distances with radius sums, so a sphere lying
+        entirely inside another counts as overlapping; the original's intersection-circle
+        test (``countIntersections2020``) counts a pair only when the two surfaces cross,
+        so a particle whose overlapping spheres all lie inside spheres of the aggregate
+        (or hold them) counts as free.
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ import numpy as np
 
 from scarlet.backend.interface import Contact
 from scarlet_spheres.clusters import MovingSpheres
-from scarlet_spheres.rule_choices import OUTWARD_STEPS, STEPPING_STARTS
+from scarlet_spheres.rule_choices import OUTWARD_STEPS, OVERLAP_TESTS, STEPPING_STARTS
 from scarlet_spheres.sphere_set import SphereSet
 
 #: The paper starts the stepping search this many particle sizes before the aggregate
@@ -163,6 +166,7 @@ def stepping_contact(
     start: str = "bounding_sphere",
     outward: str = "constant",
     line_point: np.ndarray | None = None,
+    overlap: str = "penetration",
 ) -> SteppingResult | None:
     """First contact by the paper's stepping search.
 
@@ -198,15 +202,20 @@ def stepping_contact(
     line_point
         A point of the body's centre line at travel 0 (its centre of mass); needed for
         ``start="ray_exit"``.
+    overlap
+        One of :data:`OVERLAP_TESTS` (:meth:`SphereSet.overlaps
+        <scarlet_spheres.sphere_set.SphereSet.overlaps>`).
     """
-    if start not in STEPPING_STARTS or outward not in OUTWARD_STEPS:
-        raise ValueError(f"stepping start {start!r} / outward {outward!r}: unknown")
+    if start not in STEPPING_STARTS or outward not in OUTWARD_STEPS or overlap not in OVERLAP_TESTS:
+        raise ValueError(
+            f"stepping start {start!r} / outward {outward!r} / overlap {overlap!r}: unknown"
+        )
     n_tests = 0
 
     def overlaps(travel: float) -> bool:
         nonlocal n_tests
         n_tests += 1
-        return scene.overlaps(moving, travel)
+        return scene.overlaps(moving, travel, overlap)
 
     travel = float("inf")
     if start == "ray_exit":

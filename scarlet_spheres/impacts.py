@@ -63,6 +63,14 @@ def sphere_gaps(offset: np.ndarray, reach: np.ndarray) -> np.ndarray:
     return np.sqrt(dot_rows(offset, offset)) - reach
 
 
+def crossing_floor(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """Lowest gap at which two spheres' surfaces still cross: −2·min(r₁, r₂).
+
+    Below it one sphere lies entirely inside the other (d < |r₁ − r₂|).
+    """
+    return -2.0 * np.minimum(first, second)
+
+
 def transform_points(
     points: np.ndarray, scale: float, rotation: np.ndarray, shift: np.ndarray
 ) -> np.ndarray:

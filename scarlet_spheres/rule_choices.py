@@ -14,3 +14,7 @@ FIRST_SPHERES = ("centre", "random", "vertex_mean")
 STEPPING_STARTS = ("bounding_sphere", "ray_exit")
 #: How its outward steps go: constant δ₂·size (ours), or growing m·δ₂·size (as coded).
 OUTWARD_STEPS = ("constant", "growing")
+#: Which sphere pairs the stepping search counts as overlapping: any that penetrate,
+#: including a sphere lying inside another (ours), or only those whose surfaces cross
+#: (SCARLET-1.0's ``countIntersections2020``: a sphere inside another does not count).
+OVERLAP_TESTS = ("penetration", "surfaces_cross")

@@ -19,6 +19,7 @@ from scarlet_spheres.batched_stepping import SteppingRule, stepping_contacts
 from scarlet_spheres.body import SphereBody, moving_spheres, placed_spheres
 from scarlet_spheres.clusters import MovingSpheres
 from scarlet_spheres.contact import analytic_contact, stepping_contact
+from scarlet_spheres.impacts import transform_points
 from scarlet_spheres.sphere_set import SphereSet
 
 if TYPE_CHECKING:
@@ -34,9 +35,9 @@ class SphereScene(Scene):
         ``"analytic"`` (exact time of impact) or ``"stepping"`` (the paper's search).
     step, fine_step
         δ and δ₂ of the stepping search, as fractions of the particle size.
-    stepping_start, outward_steps
-        Where the stepping search starts and how its outward steps go
-        (:func:`scarlet_spheres.contact.stepping_contact`).
+    stepping_start, outward_steps, overlap_test
+        Where the stepping search starts, how its outward steps go and which sphere
+        pairs it counts as overlapping (:func:`scarlet_spheres.contact.stepping_contact`).
     """
 
     def __init__(
@@ -46,12 +47,14 @@ class SphereScene(Scene):
         fine_step: float = 5e-4,
         stepping_start: str = "bounding_sphere",
         outward_steps: str = "constant",
+        overlap_test: str = "penetration",
     ):
         self.contact = contact
         self.step = step
         self.fine_step = fine_step
         self.stepping_start = stepping_start
         self.outward_steps = outward_steps
+        self.overlap_test = overlap_test
         self.spheres = SphereSet()
 
     def __len__(self) -> int:
@@ -87,7 +90,10 @@ class SphereScene(Scene):
             self.fine_step,
             start=self.stepping_start,
             outward=self.outward_steps,
-            line_point=query.start,
+            line_point=transform_points(
+                body.reference[None], query.scale, query.rotation, query.start
+            )[0],
+            overlap=self.overlap_test,
         )
         return None if result is None else result.contact
 
@@ -104,7 +110,9 @@ class SphereScene(Scene):
             return super().first_contacts(query, bound)
         if self.contact == "analytic":
             return batched_contacts(self.spheres, query, bound)
-        rule = SteppingRule(self.step, self.fine_step, self.stepping_start, self.outward_steps)
+        rule = SteppingRule(
+            self.step, self.fine_step, self.stepping_start, self.outward_steps, self.overlap_test
+        )
         size = query.body.shape.feret * query.scale
         return stepping_contacts(self.spheres, query, rule, size, bound)
 

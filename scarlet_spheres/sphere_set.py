@@ -20,7 +20,7 @@ import numpy as np
 
 from scarlet.backend.rows import GrowingRows
 from scarlet_spheres.clusters import MovingSpheres, bounding_spheres, section_starts
-from scarlet_spheres.impacts import impact_times, pair_ranges, ranges, sphere_gaps
+from scarlet_spheres.impacts import crossing_floor, impact_times, pair_ranges, ranges, sphere_gaps
 
 _EMPTY_INT = np.empty(0, dtype=np.int64)
 _EMPTY_FLOAT = np.empty(0)
@@ -377,6 +377,15 @@ class SphereSet:
         position = moving.centres[k] + travel * moving.direction
         return sphere_gaps(position - self._centres.data[j], moving.radii[k] + self._radii.data[j])
 
-    def overlaps(self, moving: MovingSpheres, travel: float) -> bool:
-        """True if ``moving`` moved by ``travel`` penetrates any sphere (gap < 0)."""
-        return len(self.close_pairs(moving, travel, 0.0)[0]) > 0
+    def overlaps(self, moving: MovingSpheres, travel: float, test: str = "penetration") -> bool:
+        """True if ``moving`` moved by ``travel`` overlaps any sphere.
+
+        ``test`` is one of :data:`~scarlet_spheres.rule_choices.OVERLAP_TESTS`:
+        ``"penetration"``, any pair with gap < 0 (a sphere inside another included), or
+        ``"surfaces_cross"``, only pairs whose surfaces cross, |r₁ − r₂| ≤ d < r₁ + r₂,
+        i.e. −2·min(r₁, r₂) ≤ gap < 0 (SCARLET-1.0's ``countIntersections2020``).
+        """
+        k, j, gap = self.close_pairs(moving, travel, 0.0)
+        if test == "surfaces_cross":
+            return bool((gap >= crossing_floor(moving.radii[k], self._radii.data[j])).any())
+        return len(k) > 0

@@ -411,6 +411,15 @@ class Backend(ABC):
         """Per-shape facts for reports (e.g. packing fraction, number of parts)."""
         return {}
 
+    def reference_point(self, body: Body) -> np.ndarray:
+        """The body's reference point, in its shape frame at its loaded scale.
+
+        The point that particle–cluster growth puts on the rays (the cone's apex at the
+        core's, every candidate's on its ray) and measures the candidates' distances
+        from. The default is the shape's centre of mass, the shape frame's origin.
+        """
+        return np.zeros(3)
+
     def export(
         self,
         aggregate: Aggregate,

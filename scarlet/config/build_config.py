@@ -24,7 +24,7 @@ from scarlet.settling.options import SETTLING, SettlingConfig, settling_config
 
 SIZE_KINDS = ("max_length", "equivalent_diameter")
 ORDERS = ("random", "sequential")
-ORIENTATIONS = ("uniform", "paper")
+ORIENTATIONS = ("uniform", "paper", "paper_half_spin")
 APEXES = ("core_cm", "random_member")
 SELECTIONS = ("aggregate_cm", "core_cm")
 
@@ -423,7 +423,9 @@ PLACEMENT = OptionTable(
         _declared(PlacementConfig, "seed", int, "random seed (same seed, same aggregate)",
                   low=0, rule="must be a non-negative integer"),
         _declared(PlacementConfig, "orientation", str,
-                  "particle orientations: uniform on SO(3) or the paper's Euler angles",
+                  "particle orientations: uniform on SO(3), the paper's Z-X-Z Euler "
+                  "angles, or those of its figure scripts (the body's own spin over half "
+                  "a turn)",
                   choices=ORIENTATIONS),
         _declared(PlacementConfig, "apex", str, "cone apex: core centre or a random member",
                   choices=APEXES),

@@ -144,14 +144,20 @@ def search_cone(
     target: np.ndarray,
     reach: float,
     tolerance: float,
+    reference: np.ndarray | None = None,
 ) -> tuple[Landing | None, int]:
     """Shoot the candidates of one cone at ``scene`` and keep the one closest to ``target``.
 
     Draws (from ``rng``, in this order) N_r rays uniform on the cap of half-angle Ω about
-    ``axis`` and N_o orientations per ray; candidate (ray, turn) starts at
-    ``apex + reach·ray`` and moves back along the ray until it first touches (all of
-    them in one :meth:`~scarlet.backend.interface.Scene.first_contacts` batch, with the
-    :class:`SelectionBound`). ``reach`` must put every start outside the scene's bodies.
+    ``axis`` and N_o orientations per ray; candidate (ray, turn) starts with its reference
+    point at ``apex + reach·ray`` and moves back along the ray until it first touches
+    (all of them in one :meth:`~scarlet.backend.interface.Scene.first_contacts` batch,
+    with the :class:`SelectionBound` on the reference points). ``reach`` must put every
+    start outside the scene's bodies.
+
+    ``reference``: the body's reference point in its shape frame at scale 1
+    (:meth:`Backend.reference_point <scarlet.backend.interface.Backend.reference_point>`);
+    ``None`` for its centre of mass, the origin.
 
     Returns
     -------
@@ -161,8 +167,11 @@ def search_cone(
     rays = cap_directions(axis, cone.aperture_deg, cone.n_rays, rng)
     turns = rotations(cone.orientation, cone.n_orientations, rng, groups=len(rays))
     paths = np.repeat(rays, cone.n_orientations, axis=0)
-    starts = apex + reach * paths
-    bound = SelectionBound(starts, paths, target)
+    aims = apex + reach * paths
+    starts = aims
+    if reference is not None:
+        starts = aims - scale * (turns @ np.asarray(reference, dtype=float))
+    bound = SelectionBound(aims, paths, target)
     query = ContactQuery(body, scale, turns, starts, -paths, 2.0 * reach, tolerance)
     contacts = scene.first_contacts(query, bound)
     misses = int(np.isinf(contacts.travel).sum())

@@ -6,11 +6,15 @@ For each coating particle, in arrival order:
    is the core's centre of mass, or the centre of a random member of the aggregate
    (by choice, or automatically when the core's centre of mass lies outside the core);
 2. draw N_r rays uniformly on the cap of half-angle Ω about v̂;
-3. for each ray draw N_o orientations (uniform on SO(3), or the paper's Z–X–Z angles);
-4. start the particle's centre of mass on the ray outside the aggregate's bounding
-   sphere and let the backend move it inward along the ray until it first touches; a
-   ray whose straight path through the aggregate touches nothing is discarded;
-5. keep the candidate closest to the aggregate's (or the core's) centre of mass.
+3. for each ray draw N_o orientations (uniform on SO(3), or the paper's Z–X–Z angles,
+   with the figure scripts' half-turn spin or a full one);
+4. start the particle's reference point (its centre of mass, unless the backend names
+   another: :meth:`~scarlet.backend.interface.Backend.reference_point`) on the ray
+   outside the aggregate's bounding sphere and let the backend move it inward along the
+   ray until it first touches; a ray whose straight path through the aggregate touches
+   nothing is discarded;
+5. keep the candidate closest to the aggregate's centre of mass (or the core's
+   reference point).
 
 All candidates of a cone go to the backend in one batch (:func:`scarlet.growth.cone.search_cone`,
 with its candidate bound).
@@ -96,6 +100,9 @@ class Grower(GrowthSetup):
         self.misses = 0
         self._consistent: tuple[int, dict[str, Any], int] = (0, self.rng.bit_generator.state, 0)
         self._fix(core)
+        #: The core's reference point: the apex ``core_cm`` and the target of ``select =
+        #: "core_cm"`` (the core's centre of mass unless the backend says otherwise).
+        self.core_reference = self._reference(core)
         self.timings["preprocessing"] += time.perf_counter() - started
 
     # ------------------------------------------------------------------ state
@@ -129,9 +136,14 @@ class Grower(GrowthSetup):
         return self.n_placed
 
     # -------------------------------------------------------------- placement
+    def _reference(self, placement: Placement) -> np.ndarray:
+        """World position of a placed body's reference point (its centre of mass by default)."""
+        local = self.backend.reference_point(self.bodies[placement.shape])
+        return placement.apply(local[None])[0]
+
     def _apex(self) -> np.ndarray:
         if self.apex_mode == "core_cm":
-            return self.aggregate.core.translation
+            return self.core_reference
         member = int(self.rng.integers(len(self.aggregate)))
         return self.aggregate.placements[member].translation
 
@@ -149,20 +161,20 @@ class Grower(GrowthSetup):
         body = self.bodies[arrival.shape]
         scale = self.arrival_scale(arrival)
         tolerance = p.contact_tolerance * shape.feret * scale
-        particle_radius = shape.radius * scale
+        reference = self.backend.reference_point(body)
+        particle_radius = shape.radius * scale + scale * float(np.linalg.norm(reference))
         fixed = np.asarray(p.direction) if p.direction is not None else None
         for _ in range(p.max_attempts):
             axis = fixed if fixed is not None else uniform_direction(self.rng)
             apex = self._apex()
             target = (
-                self.growth.centre_of_mass
-                if p.select == "aggregate_cm"
-                else self.aggregate.core.translation
+                self.growth.centre_of_mass if p.select == "aggregate_cm" else self.core_reference
             )
             reach = float(np.linalg.norm(apex)) + self.bound_radius + particle_radius
             landing, misses = search_cone(
                 self.scene, body, scale, Cone.of(p), self.rng,
                 axis=axis, apex=apex, target=target, reach=1.01 * reach, tolerance=tolerance,
+                reference=reference if reference.any() else None,
             )  # fmt: skip
             self.misses += misses
             if landing is not None:

@@ -54,6 +54,15 @@ def uniform_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> 
     return Rotation.random(groups * count, random_state=rng).as_matrix()
 
 
+def _euler_fractions(
+    count: int, rng: np.random.Generator, groups: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The three Euler angles' U(0, 1) draws (φ, ψ, θ rows of each group in turn)."""
+    draws = rng.random((groups, 3, count))
+    phi, psi, theta = (np.ascontiguousarray(draws[:, row]).reshape(-1) for row in range(3))
+    return phi, psi, theta
+
+
 def paper_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
     """Rotations from the paper's Z–X–Z Euler angles, R = Rz(φ)·Rx(θ)·Rz(ψ).
 
@@ -62,15 +71,31 @@ def paper_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np
     ``groups``: as in :func:`uniform_rotations` (the angles of each group are drawn
     together: φ, ψ, θ of its ``count`` rotations in turn).
     """
-    draws = rng.random((groups, 3, count))
-    phi, psi, theta = (np.ascontiguousarray(draws[:, row]).reshape(-1) for row in range(3))
+    phi, psi, theta = _euler_fractions(count, rng, groups)
     # Upper-case "ZXZ" is scipy's intrinsic sequence: R = Rz(φ)·Rx(θ)·Rz(ψ).
     angles = np.column_stack([phi * 2 * np.pi, theta * np.pi, psi * 2 * np.pi])
     return Rotation.from_euler("ZXZ", angles).as_matrix()
 
 
+def half_spin_rotations(count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
+    """Rotations as SCARLET-1.0's figure scripts draw them (``objectRotated``).
+
+    The angles φ ~ U(0°, 180°), θ ~ U(0°, 180°), ψ ~ U(0°, 360°) enter Goldstein's
+    passive Z–X–Z matrix A = Rz(ψ)ᵀ·Rx(θ)ᵀ·Rz(φ)ᵀ, which the scripts apply to the body's
+    points: the body is turned by A = Rz(−ψ)·Rx(−θ)·Rz(−φ), so its own spin (the first
+    turn, about its z axis) covers half a turn and the rest is distributed as
+    :func:`paper_rotations`' (not uniform on SO(3)). Same draws as
+    :func:`paper_rotations`, the first row scaled to half a turn.
+    """
+    phi, psi, theta = _euler_fractions(count, rng, groups)
+    angles = np.column_stack([-psi * 2 * np.pi, -theta * np.pi, -phi * np.pi])
+    return Rotation.from_euler("ZXZ", angles).as_matrix()
+
+
 def rotations(kind: str, count: int, rng: np.random.Generator, groups: int = 1) -> np.ndarray:
-    """``count`` orientations: ``"uniform"`` on SO(3) or the ``"paper"`` Z–X–Z sampling.
+    """``count`` orientations: ``"uniform"`` on SO(3) or the paper's Z–X–Z sampling.
+
+    ``"paper"``: :func:`paper_rotations`; ``"paper_half_spin"``: :func:`half_spin_rotations`.
 
     ``groups``: ``groups × count`` of them in one call, the same as ``groups`` successive
     calls (e.g. N_o orientations for each of the N_r rays of a cone).
@@ -79,4 +104,6 @@ def rotations(kind: str, count: int, rng: np.random.Generator, groups: int = 1) 
         return uniform_rotations(count, rng, groups)
     if kind == "paper":
         return paper_rotations(count, rng, groups)
+    if kind == "paper_half_spin":
+        return half_spin_rotations(count, rng, groups)
     raise ValueError(f"unknown orientation sampling {kind!r}")

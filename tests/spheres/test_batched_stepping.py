@@ -25,6 +25,7 @@ RULES = [
     SteppingRule(0.01, 5e-4, "ray_exit", "growing"),
     SteppingRule(0.05, 5e-3, "ray_exit", "constant"),
     SteppingRule(0.02, 1e-3, "bounding_sphere", "growing"),
+    SteppingRule(0.01, 5e-4, "ray_exit", "growing", "surfaces_cross"),
 ]
 
 
@@ -44,11 +45,15 @@ def _one_by_one(scene, query, rule: SteppingRule) -> list:
         )
         steps = (rule.step, rule.fine_step, rule.start, rule.outward)
         limits = (query.max_travel, query.tolerance, SIZE)
-        out.append(stepping_contact(scene, moving, *limits, *steps, line_point=query.starts[i]))
+        out.append(
+            stepping_contact(
+                scene, moving, *limits, *steps, line_point=query.starts[i], overlap=rule.overlap
+            )
+        )
     return out
 
 
-@pytest.mark.parametrize("rule", RULES, ids=lambda r: f"{r.start}-{r.outward}-{r.step}")
+@pytest.mark.parametrize("rule", RULES, ids=lambda r: f"{r.start}-{r.outward}-{r.step}-{r.overlap}")
 def test_every_candidate_steps_exactly_as_alone(random_scene, rule, overlap_test) -> None:  # noqa: F811
     (scene, query), _ = _inward_cone(random_scene, 24, seed=21)
     batch = stepping_contacts(scene, query, rule, SIZE)
@@ -82,7 +87,7 @@ def test_the_bound_drops_only_candidates_that_cannot_win(
     np.testing.assert_array_equal(np.isinf(pruned.travel), np.isinf(full.travel))
 
 
-def _stepping_doc(start: str, outward: str, fine_step: float) -> dict:
+def _stepping_doc(start: str, outward: str, fine_step: float, **spheres: str) -> dict:
     return {
         "core": {"shape": "ellipsoid", "axes": [10.0, 7.0, 5.0], "size": 10.0},
         "coating": [{"shape": "fine_ash"}],
@@ -90,20 +95,26 @@ def _stepping_doc(start: str, outward: str, fine_step: float) -> dict:
         "placement": {"seed": 3, "cone_aperture_deg": 50.0, "n_rays": 6, "n_orientations": 4},
         "spheres": {
             "n_spheres": 40, "contact": "stepping", "step": 0.01, "fine_step": fine_step,
-            "stepping_start": start, "outward_steps": outward,
+            "stepping_start": start, "outward_steps": outward, **spheres,
         },
         "output": {"pictures": False},
     }  # fmt: skip
 
 
 @pytest.mark.parametrize(
-    ("start", "outward", "fine_step"),
-    [("ray_exit", "growing", 5e-4), ("bounding_sphere", "constant", 2e-3)],
+    ("start", "outward", "fine_step", "spheres"),
+    [
+        ("ray_exit", "growing", 5e-4, {}),
+        ("bounding_sphere", "constant", 2e-3, {}),
+        # SCARLET-1.0's overlap test and reference points: the lines of the ray-exit
+        # start go through the particles' sphere centres of mass.
+        ("ray_exit", "growing", 5e-4, {"overlap_test": "surfaces_cross", "reference": "spheres"}),
+    ],
 )
 def test_engine_places_exactly_as_the_one_by_one_loop(
-    monkeypatch, start, outward, fine_step, overlap_test
+    monkeypatch, start, outward, fine_step, spheres, overlap_test
 ) -> None:
-    doc = _stepping_doc(start, outward, fine_step)
+    doc = _stepping_doc(start, outward, fine_step, **spheres)
     batched = grow(BuildConfig.from_dict(doc)).aggregate.to_json()
     monkeypatch.setattr(SphereScene, "first_contacts", Scene.first_contacts)
     looped = grow(BuildConfig.from_dict(doc)).aggregate.to_json()
