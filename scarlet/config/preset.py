@@ -13,13 +13,21 @@ What ``scarlet-1.0`` sets, and why it is not our default:
     particle that hull is much smaller than the particles' own hull, so porosities come
     out low (a flat ellipsoid's sphere hull can be smaller than its volume); our default
     is the hull of the meshes.
-``placement.orientation = "paper"``
-    Z–X–Z Euler angles drawn uniformly, which is not uniform on SO(3); ours is uniform.
-    (The figure scripts draw the body's own spin over half a turn only; for the ash
-    ellipsoids, symmetric under a half turn, that moves only their fillings' spheres.)
+``placement.orientation = "paper_half_spin"``
+    Z–X–Z Euler angles drawn uniformly, which is not uniform on SO(3) (ours is), as the
+    figure scripts draw them: Goldstein's passive matrix of φ ~ U(0°, 180°),
+    θ ~ U(0°, 180°), ψ ~ U(0°, 360°), so the body's own spin covers half a turn (every
+    one of the 207 particles of the original's EJ15 seed 1 has it in (0°, 180°)).
 ``placement.select = "core_cm"``, ``placement.apex = "core_cm"``
     The candidate kept is the one closest to the core's centre of mass, cone apex there;
     our default keeps the one closest to the growing aggregate's centre of mass.
+``spheres.reference = "spheres"``
+    Those centres of mass are the spheres' (volume-weighted, ``findCenterOfMass2``):
+    the rays start at the core's sphere centre of mass and carry each particle's along
+    them, 3.8 µm from the mesh's in the 157 µm coarse filling. With it, and given the
+    original's directions, orientations and sizes, our search lands every particle of
+    its EJ15 seed 1 where it did, to 1e-11 µm (with the meshes' centres, up to 13 µm
+    off); ours aims the meshes' centres.
 ``core.kind = "max_length"``, ``sizes.kind = "equivalent_diameter"``
     The core is given by its maximum length (270 µm for 27Sk21, 40 µm for EJ15), the
     coating by the measured equivalent diameters.
@@ -55,7 +63,9 @@ What ``scarlet-1.0`` sets, and why it is not our default:
 Not copied either: the original's envelope, the hull of 10,000 random ray exits from
 the spheres' centre of mass (random, and smaller than the hull of the spheres: porosity
 0.006–0.008 lower; :mod:`scarlet_spheres.sampled_envelope` measures it), and its
-overlap test, which misses a sphere lying inside another.
+overlap test, which misses a sphere lying inside another (``[spheres] overlap_test =
+"surfaces_cross"`` emulates it; it decided none of the 25,703 overlap tests of a 27Sk21
+run, and 27Sk21 and EJ15 come out bit for bit the same with it).
 
 Not in the preset because it depends on the script: the original's one-sphere filling
 (``fromStlToSpheres(…, 1, …)`` with ``barycenterMode = 1``, in its pair and packing-limit
@@ -91,7 +101,7 @@ from scarlet.errors import ConfigError
 PRESETS: dict[str, dict[str, Any]] = {
     "scarlet-1.0": {
         "placement.envelope": "spheres",
-        "placement.orientation": "paper",
+        "placement.orientation": "paper_half_spin",
         "placement.select": "core_cm",
         "placement.apex": "core_cm",
         "core.kind": "max_length",
@@ -103,6 +113,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "spheres.fine_step": 0.0005,
         "spheres.stepping_start": "ray_exit",
         "spheres.outward_steps": "growing",
+        "spheres.reference": "spheres",
     },
 }
 

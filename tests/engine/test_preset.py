@@ -32,7 +32,8 @@ def test_preset_sets_the_study_defaults_and_explicit_fields_win():
     )
     assert config.preset == "scarlet-1.0"
     assert config.placement.envelope == "spheres"
-    assert config.placement.orientation == "paper"
+    assert config.placement.orientation == "paper_half_spin"
+    assert config.backend_options["spheres"]["reference"] == "spheres"
     assert config.placement.select == "aggregate_cm"  # written in the file: it wins
     assert config.sizes.kind == "equivalent_diameter"
     assert config.backend_options["spheres"]["radius_rule"] == "vertex"
