@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from scarlet.backend.interface import ContactQuery
 from scarlet.config.build_config import BuildConfig
 from scarlet.errors import ConfigError
 from scarlet.growth.sampling import half_spin_rotations
@@ -22,9 +21,9 @@ from scarlet_spheres.backend import SphereBackend
 from scarlet_spheres.body import sphere_centre_of_mass
 from scarlet_spheres.clusters import MovingSpheres
 from scarlet_spheres.contact import stepping_contact
-from scarlet_spheres.scene import SphereScene
 from scarlet_spheres.sphere_set import SphereSet
 from scarlet_validation.original_code import read_dump
+from scarlet_validation.original_replay import fitted_pose, replay_misses
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 X = np.array([1.0, 0.0, 0.0])
@@ -121,45 +120,14 @@ def test_sphere_centre_of_mass_is_the_originals_origin_for_its_core() -> None:
     assert dump.radii[core] == pytest.approx(scale * radii, rel=1e-12)
 
 
-def _fitted(centres: np.ndarray, radii: np.ndarray, base: np.ndarray, base_radii: np.ndarray):
-    """Scale and rotation that put the stored filling onto a particle's dumped spheres."""
-    scale = float(np.median(radii / base_radii))
-    own = centres - sphere_centre_of_mass(centres, radii)
-    stored = base - sphere_centre_of_mass(base, base_radii)
-    rotation, _ = Rotation.align_vectors(own, scale * stored)
-    return scale, rotation.as_matrix()
-
-
 def test_search_as_coded_replays_the_originals_run_particle_by_particle() -> None:
     # Every particle of the original's EJ15 seed 1, started on the line from the core's
     # sphere centre of mass through its own (that line is its ray), with its orientation
     # and size, on the original's aggregate as it was: our search with the reference
     # point at the spheres' centre of mass lands where the original's did.
-    dump = read_dump(DATA / "original_ej15_loose_seed1.mat")
-    backend = SphereBackend(
-        {"filling": "stored", "reference": "spheres", "contact": "stepping"}, cache_root=False
-    )
-    body = backend.prepare(load_shape(FINE))
-    base, base_radii = stored_filling(FINE)
-    scene = SphereScene("stepping", 0.01, 0.0005, "ray_exit", "growing")
-    core = dump.owner == 0
-    scene.spheres.add(dump.centres[core], dump.radii[core], np.array([0, core.sum()]))
-    misses = []
-    for i in range(1, dump.owner.max() + 1):
-        mine = dump.owner == i
-        centres, radii = dump.centres[mine], dump.radii[mine]
-        scale, rotation = _fitted(centres, radii, base, base_radii)
-        landed = sphere_centre_of_mass(centres, radii)
-        ray = landed / np.linalg.norm(landed)
-        aim = (np.linalg.norm(landed) + 100.0) * ray
-        start = aim - scale * rotation @ body.reference
-        query = ContactQuery.one(body, scale, rotation, start, -ray, 400.0, 1e-9)
-        contact = scene.first_contact(query)
-        reference = start - contact.travel * ray + scale * rotation @ body.reference
-        misses.append(np.linalg.norm(reference - landed))
-        scene.spheres.add(centres, radii, np.array([0, len(radii)]))
+    misses = replay_misses(read_dump(DATA / "original_ej15_loose_seed1.mat"))
     assert len(misses) == 207
-    assert max(misses) < 1e-6  # µm; the search's steps are ≥ 1e-4 µm
+    assert misses.max() < 1e-6  # µm; the search's steps are ≥ 1e-4 µm
 
 
 def test_half_spin_rotations_are_the_figure_scripts_euler_matrix() -> None:
@@ -191,7 +159,7 @@ def test_the_originals_run_spun_its_particles_over_half_a_turn() -> None:
     spins, tilts = [], []
     for i in range(1, dump.owner.max() + 1):
         mine = dump.owner == i
-        _, rotation = _fitted(dump.centres[mine], dump.radii[mine], base, base_radii)
+        _, rotation = fitted_pose(dump.centres[mine], dump.radii[mine], base, base_radii)
         angles = Rotation.from_matrix(rotation).as_euler("ZXZ")
         spins.append(np.degrees(angles[2]) % 360.0)
         tilts.append(abs(np.cos(angles[1])))
