@@ -109,9 +109,12 @@ def _original_text(original: dict[str, StoredCase], case: str) -> str:
     if stored is None:
         return "not run" if case in CASES else "–"
     s = stored.summary
+    runs = s["porosity"].n
+    if runs == 1:
+        return f"{number(s['porosity'].mean, 3)} at {number(s['d_agg'].mean, 3)} µm (1 run)"
     return (
         f"{number(s['porosity'].mean, 3)} ± {number(s['porosity'].sd, 2)} at "
-        f"{number(s['d_agg'].mean, 3)} µm ({s['porosity'].n} runs)"
+        f"{number(s['d_agg'].mean, 3)} µm ({runs} runs)"
     )
 
 

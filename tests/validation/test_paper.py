@@ -46,6 +46,9 @@ def test_paper_table_has_the_original_codes_stored_figures():
     assert text.startswith(f"{mean:.3f} ± ") and text.endswith(
         f"({len(stored['EJ15 loose'].runs)} runs)"
     )
-    assert paper._original_text(stored, "EJ15 tight").endswith("(1 runs)")
+    runs = len(stored["EJ15 tight"].runs)
+    assert paper._original_text(stored, "EJ15 tight").endswith(
+        "(1 run)" if runs == 1 else f"({runs} runs)"
+    )
     assert paper._original_text({}, "EJ15 tight") == "not run"
     assert paper._original_text(stored, "all fine ash") == "–"  # not a case of the harness
