@@ -34,10 +34,19 @@ def test_tick_labels_have_a_true_minus_and_no_negative_zero():
     assert line_chart.tick_label(300.0, 0) == "300"
 
 
+def read_rgb(path) -> np.ndarray:
+    """The picture's pixels as (rows, columns, 3) integers."""
+    return np.asarray(Image.open(path).convert("RGB")).astype(int)
+
+
+def coloured(image: np.ndarray, colour: tuple[int, int, int]) -> np.ndarray:
+    """Mask of the pixels close to ``colour``."""
+    return np.all(np.abs(image - np.array(colour)) < 30, axis=2)
+
+
 def blue_rows(image: np.ndarray) -> np.ndarray:
     """Rows holding pixels of the porosity curve's colour."""
-    close = np.all(np.abs(image - np.array(history.POROSITY_COLOUR)) < 30, axis=2)
-    return np.flatnonzero(close.any(axis=1))
+    return np.flatnonzero(coloured(image, history.POROSITY_COLOUR).any(axis=1))
 
 
 def frame_rows(image: np.ndarray) -> np.ndarray:
@@ -46,11 +55,21 @@ def frame_rows(image: np.ndarray) -> np.ndarray:
     return np.flatnonzero(dark.sum(axis=1) > 0.5 * image.shape[1])
 
 
+def size_panel(tmp_path, rows, unit: str) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Draw ``rows``; the picture, its size-curve mask and the lower panel's top and bottom."""
+    out = tmp_path / "p.png"
+    history.plot_history(rows, out, unit=unit)
+    image = read_rgb(out)
+    frames = frame_rows(image)
+    top, bottom = frames[frames > image.shape[0] / 2][[0, -1]]
+    return image, coloured(image, history.SIZE_COLOUR), int(top), int(bottom)
+
+
 def test_a_constant_curve_runs_along_its_value(tmp_path):
     rows = [{"n_particles": k, "porosity": 0.25} for k in range(1, 101)]
     out = tmp_path / "p.png"
     history.plot_history(rows, out)
-    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    image = read_rgb(out)
     top, bottom = frame_rows(image)[[0, -1]]  # the one panel's frame
     line = blue_rows(image)
     assert line.size <= 6  # a line a few pixels thick, no markers on 100 points
@@ -61,9 +80,7 @@ def test_short_curves_get_markers(tmp_path):
     def thickness(n: int) -> int:
         rows = [{"n_particles": k, "porosity": 0.5} for k in range(1, n + 1)]
         history.plot_history(rows, tmp_path / f"{n}.png")
-        return blue_rows(
-            np.asarray(Image.open(tmp_path / f"{n}.png").convert("RGB")).astype(int)
-        ).size
+        return blue_rows(read_rgb(tmp_path / f"{n}.png")).size
 
     # The markers of a short curve are taller than the line of a long one.
     assert thickness(line_chart.MARKERS_UP_TO) > thickness(line_chart.MARKERS_UP_TO + 1) + 1
@@ -71,12 +88,7 @@ def test_short_curves_get_markers(tmp_path):
 
 def test_the_size_panel_spans_its_data(tmp_path):
     rows = [{"n_particles": k, "porosity": 0.5, "size": 100.0 + 2.0 * k} for k in range(1, 51)]
-    out = tmp_path / "p.png"
-    history.plot_history(rows, out, unit="µm")
-    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    brown = np.all(np.abs(image - np.array(history.SIZE_COLOUR)) < 30, axis=2)
-    frames = frame_rows(image)
-    lower_top, lower_bottom = frames[frames > image.shape[0] / 2][[0, -1]]
+    _, brown, lower_top, lower_bottom = size_panel(tmp_path, rows, "µm")
     ys = np.flatnonzero(brown.any(axis=1))
     # 5 % of the range as margin at each end: the curve spans 1/1.1 of the box.
     assert (ys.max() - ys.min()) / (lower_bottom - lower_top) == pytest.approx(1 / 1.1, abs=0.03)
@@ -87,12 +99,7 @@ def test_a_curve_breaks_at_missing_values_and_stays_in_its_panel(tmp_path):
         {"n_particles": k, "porosity": 0.5, "size": np.nan if k in (1, 2, 6) else 10.0 + k}
         for k in range(1, 10)
     ]
-    out = tmp_path / "p.png"
-    history.plot_history(rows, out, unit="mm")
-    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    brown = np.all(np.abs(image - np.array(history.SIZE_COLOUR)) < 30, axis=2)
-    frames = frame_rows(image)
-    lower_top, lower_bottom = frames[frames > image.shape[0] / 2][[0, -1]]
+    image, brown, lower_top, lower_bottom = size_panel(tmp_path, rows, "mm")
     rows_hit = np.nonzero(brown)[0]
     assert rows_hit.min() >= lower_top and rows_hit.max() <= lower_bottom
     # Nothing drawn between the points 5 and 7, on either side of the missing 6.
@@ -108,8 +115,8 @@ def test_a_cluster_growth_history_is_points_on_a_log_axis(tmp_path):
     ]
     out = tmp_path / "p.png"
     history.plot_history(rows, out, per_merge=True)
-    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    blue = np.all(np.abs(image - np.array(history.POROSITY_COLOUR)) < 30, axis=2)
+    image = read_rgb(out)
+    blue = coloured(image, history.POROSITY_COLOUR)
     columns = np.flatnonzero(blue.any(axis=0))
     groups = np.split(columns, np.flatnonzero(np.diff(columns) > 1) + 1)
     centres = np.array([g.mean() for g in groups])
