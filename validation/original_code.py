@@ -22,11 +22,14 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from scarlet.errors import ScarletError
+
+if TYPE_CHECKING:
+    from scarlet.placements import Aggregate
 
 #: Package data file of the stored measurements.
 STORE_NAME = "original_code.json"
@@ -458,14 +461,29 @@ def read_dump(path: str | Path) -> OriginalDump:
 def saved_sphere_list(folder: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Every sphere of a saved sphere-backend build (``scarlet build`` output folder).
 
+    Returns
+    -------
+    (centres, radii)
+        (N, 3) and (N,), in the config's length unit (see :func:`saved_body_spheres`).
+    """
+    placed = saved_body_spheres(folder)[1]
+    return np.concatenate([c for c, _ in placed]), np.concatenate([r for _, r in placed])
+
+
+def saved_body_spheres(
+    folder: str | Path,
+) -> tuple[Aggregate, list[tuple[np.ndarray, np.ndarray]]]:
+    """A saved sphere-backend build's placements and the spheres of each placed body.
+
     The bodies are prepared again from the build's resolved config (its per-shape
     options included, e.g. the stored fillings of the preset), so the spheres are the
     ones the build collided.
 
     Returns
     -------
-    (centres, radii)
-        (N, 3) and (N,), in the config's length unit.
+    (aggregate, spheres)
+        The build's :class:`~scarlet.placements.Aggregate` and, for each of its
+        placements (core first), the (K, 3) centres and (K,) radii of its spheres.
     """
     from scarlet.backend.registry import get_backend
     from scarlet.config.build_config import BuildConfig
@@ -479,8 +497,7 @@ def saved_sphere_list(folder: str | Path) -> tuple[np.ndarray, np.ndarray]:
     built = BuildConfig.from_dict(config, base_dir=folder)
     backend = get_backend("spheres")(built.backend_options.get("spheres", {}), None)
     bodies = prepare_bodies(backend, shapes, built.shape_options())
-    placed = [placed_spheres(bodies[p.shape], p) for p in aggregate.placements]
-    return np.concatenate([c for c, _ in placed]), np.concatenate([r for _, r in placed])
+    return aggregate, [placed_spheres(bodies[p.shape], p) for p in aggregate.placements]
 
 
 def swapped_volumes(
