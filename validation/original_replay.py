@@ -159,7 +159,9 @@ def _fine_ash_body() -> SphereBody:
     return backend.prepare(load_shape(FINE_ASH))
 
 
-def _scene(core_centres: np.ndarray, core_radii: np.ndarray, step: float, fine_step: float):
+def _scene(
+    core_centres: np.ndarray, core_radii: np.ndarray, step: float, fine_step: float
+) -> SphereScene:
     scene = SphereScene("stepping", step, fine_step, "ray_exit", "growing")
     scene.spheres.add(core_centres, core_radii, np.array([0, len(core_radii)]))
     return scene

@@ -37,7 +37,7 @@ from scarlet_validation.original_replay import (
 )
 
 #: The mixes, as one letter per input of PARTICLE_INPUTS: O the original's, U ours.
-MIXES = tuple("".join(letters) for letters in itertools.product("OU", repeat=3))
+MIXES = tuple("".join(letters) for letters in itertools.product("OU", repeat=len(PARTICLE_INPUTS)))
 
 
 def seed_of(path: Path) -> int:
